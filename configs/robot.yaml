@@ -1,0 +1,91 @@
+# The default cell: two UR5 arms from example-robot-data on a stand, side by
+# side 0.8 m apart, each with a parallel gripper; an Asus Xtion-class depth
+# camera in front, facing the towel that the left gripper presents.
+# Frames: `world` is on the floor below the middle of the stand, x towards the
+# camera, y to the left arm, z up (REP-103). Units SI.
+name: dual-ur5
+base_frame: world
+backend: sim
+
+models:
+  left:
+    urdf: package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf
+    prefix: left_
+    mount: {xyz: [0.0, 0.4, 1.0], rpy: [0.0, 0.0, 0.0]}
+  right:
+    urdf: package://example-robot-data/robots/ur_description/urdf/ur5_robot.urdf
+    prefix: right_
+    mount: {xyz: [0.0, -0.4, 1.0], rpy: [0.0, 0.0, 0.0]}
+
+arms:
+  left:
+    model: left
+    base_link: left_base_link
+    flange_link: left_tool0
+    # From base to flange. Velocity, acceleration and jerk are the cell's
+    # working limits, well inside the UR5's rated 3.15 rad/s.
+    joints:
+      left_shoulder_pan_joint:  {position: [-3.14159, 3.14159], velocity: 1.2, acceleration: 3.0, jerk: 20.0}
+      left_shoulder_lift_joint: {position: [-3.14159, 0.0],     velocity: 1.2, acceleration: 3.0, jerk: 20.0}
+      left_elbow_joint:         {position: [-3.0, 3.0],         velocity: 1.5, acceleration: 3.0, jerk: 20.0}
+      left_wrist_1_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
+      left_wrist_2_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
+      left_wrist_3_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
+    home: [0.0, -1.9, 1.9, -1.57, -1.57, 0.0]
+    gripper:
+      # A Robotiq 2F-85-class gripper: the TCP sits between the fingertip pads.
+      tcp_in_flange: {xyz: [0.0, 0.0, 0.16], rpy: [0.0, 0.0, 0.0]}
+      max_opening_m: 0.085
+      finger_length_m: 0.045
+      body_size_m: [0.08, 0.14, 0.11]
+  right:
+    model: right
+    base_link: right_base_link
+    flange_link: right_tool0
+    joints:
+      right_shoulder_pan_joint:  {position: [-3.14159, 3.14159], velocity: 1.2, acceleration: 3.0, jerk: 20.0}
+      right_shoulder_lift_joint: {position: [-3.14159, 0.0],     velocity: 1.2, acceleration: 3.0, jerk: 20.0}
+      right_elbow_joint:         {position: [-3.0, 3.0],         velocity: 1.5, acceleration: 3.0, jerk: 20.0}
+      right_wrist_1_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
+      right_wrist_2_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
+      right_wrist_3_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
+    home: [0.0, -1.9, 1.9, -1.57, -1.57, 0.0]
+    gripper:
+      tcp_in_flange: {xyz: [0.0, 0.0, 0.16], rpy: [0.0, 0.0, 0.0]}
+      max_opening_m: 0.085
+      finger_length_m: 0.045
+      body_size_m: [0.08, 0.14, 0.11]
+
+camera:
+  frame_id: camera_depth_optical_frame
+  # Optical frame (x right, y down, z forward) 2.1 m in front of the stand,
+  # level, looking back at the towel (-x in world).
+  pose_in_base: {xyz: [2.1, 0.0, 1.0], rpy: [-1.5707963, 0.0, 1.5707963]}
+  camera_info:
+    image_width: 640
+    image_height: 480
+    camera_name: asus_xtion
+    camera_matrix: {rows: 3, cols: 3, data: [570.3, 0.0, 319.5, 0.0, 570.3, 239.5, 0.0, 0.0, 1.0]}
+    distortion_model: plumb_bob
+    distortion_coefficients: {rows: 1, cols: 5, data: [0.0, 0.0, 0.0, 0.0, 0.0]}
+    rectification_matrix: {rows: 3, cols: 3, data: [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]}
+    projection_matrix: {rows: 3, cols: 4, data: [570.3, 0.0, 319.5, 0.0, 0.0, 570.3, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0]}
+
+hold:
+  # Gripper A presents the towel 0.45 m in front of the stand, fingers
+  # pointing at the camera, so the towel hangs free of both arms.
+  arm: left
+  tcp_in_base: {xyz: [0.45, 0.05, 1.45], rpy: [0.0, 1.5707963, 0.0]}
+
+table:
+  # The stand's top, on which both arms are mounted.
+  height_m: 1.0
+  x_range_m: [-0.45, 0.15]
+  y_range_m: [-0.75, 0.75]
+
+planning:
+  min_arm_distance_m: 0.04
+  min_table_distance_m: 0.02
+  approach_distance_m: 0.20
+  pregrasp_distance_m: 0.05
+  retreat_distance_m: 0.15

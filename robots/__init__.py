@@ -1,0 +1,1 @@
+"""The hardware interface (arms, grippers, depth camera) and its backends."""

@@ -1,0 +1,18 @@
+"""The project's root exception and the errors every room may raise.
+
+Each error is meant to be shown to a person as one line, so messages name
+what is wrong and, where there is one, the fix.
+"""
+
+
+class UnfoldTowelError(Exception):
+    """Root of every error this project raises on purpose."""
+
+
+class ConfigError(UnfoldTowelError):
+    """A cell or scenario file is invalid; the message starts with the key path."""
+
+    def __init__(self, key_path: str, message: str) -> None:
+        self.key_path = key_path
+        self.message = message
+        super().__init__(f"{key_path}: {message}" if key_path else message)

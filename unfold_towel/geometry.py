@@ -1,0 +1,124 @@
+"""Shared geometric vocabulary: poses, camera intrinsics, and their shapes.
+
+Every room speaks these types so that a matrix's frame is never guessed:
+a pose named ``a_in_b`` maps coordinates expressed in frame ``a`` into frame
+``b`` (``p_b = a_in_b @ p_a``). Units are SI (metres, radians); frames follow
+REP-103 (x forward, y left, z up for bodies; x right, y down, z forward for
+optical frames).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import TypeAlias
+
+import numpy as np
+import numpy.typing as npt
+
+FloatArray: TypeAlias = npt.NDArray[np.float64]
+
+HomogeneousMatrix: TypeAlias = FloatArray
+"""(4, 4) rigid transform ``a_in_b``; rotation orthonormal, last row (0, 0, 0, 1)."""
+
+JointConfiguration: TypeAlias = FloatArray
+"""(n,) joint positions in radians (revolute) or metres (prismatic)."""
+
+Vector3: TypeAlias = FloatArray
+"""(3,) vector in metres, or a unit direction."""
+
+
+def rotation_from_rpy(rpy: npt.ArrayLike) -> FloatArray:
+    """URDF convention: fixed-axis roll about x, then pitch about y, then yaw about z."""
+    roll, pitch, yaw = np.asarray(rpy, dtype=np.float64)
+    cr, sr = np.cos(roll), np.sin(roll)
+    cp, sp = np.cos(pitch), np.sin(pitch)
+    cy, sy = np.cos(yaw), np.sin(yaw)
+    return np.array(
+        [
+            [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
+            [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
+            [-sp, cp * sr, cp * cr],
+        ]
+    )
+
+
+def rpy_from_rotation(rotation: npt.ArrayLike) -> FloatArray:
+    """Inverse of :func:`rotation_from_rpy`, pitch in [-pi/2, pi/2]."""
+    r = np.asarray(rotation, dtype=np.float64)
+    pitch = np.arctan2(-r[2, 0], np.hypot(r[0, 0], r[1, 0]))
+    if np.isclose(np.cos(pitch), 0.0, atol=1e-9):
+        # Gimbal lock: only roll - yaw (or roll + yaw) is defined; put it all in roll.
+        return np.array([np.arctan2(r[0, 1], r[1, 1]), pitch, 0.0])
+    return np.array([np.arctan2(r[2, 1], r[2, 2]), pitch, np.arctan2(r[1, 0], r[0, 0])])
+
+
+def pose_from_xyz_rpy(xyz: npt.ArrayLike, rpy: npt.ArrayLike) -> HomogeneousMatrix:
+    pose = np.eye(4)
+    pose[:3, :3] = rotation_from_rpy(rpy)
+    pose[:3, 3] = np.asarray(xyz, dtype=np.float64)
+    return pose
+
+
+def invert_pose(a_in_b: HomogeneousMatrix) -> HomogeneousMatrix:
+    """``b_in_a`` from ``a_in_b``, without a general matrix inverse."""
+    b_in_a = np.eye(4)
+    rotation = a_in_b[:3, :3]
+    b_in_a[:3, :3] = rotation.T
+    b_in_a[:3, 3] = -rotation.T @ a_in_b[:3, 3]
+    return b_in_a
+
+
+def transform_points(a_in_b: HomogeneousMatrix, points_in_a: npt.ArrayLike) -> FloatArray:
+    """(n, 3) points in frame ``a`` to frame ``b``."""
+    points = np.asarray(points_in_a, dtype=np.float64).reshape(-1, 3)
+    result: FloatArray = points @ a_in_b[:3, :3].T + a_in_b[:3, 3]
+    return result
+
+
+def angle_between(u: npt.ArrayLike, v: npt.ArrayLike) -> float:
+    """Angle in radians between two nonzero vectors, stable near 0 and pi."""
+    a = np.asarray(u, dtype=np.float64)
+    b = np.asarray(v, dtype=np.float64)
+    return float(np.arctan2(np.linalg.norm(np.cross(a, b)), float(np.dot(a, b))))
+
+
+@dataclass(frozen=True)
+class CameraIntrinsics:
+    """Pinhole model of a rectified depth image (ROS camera_info ``K``; distortion ignored
+    because depth sensors of this class deliver registered, undistorted depth).
+    """
+
+    width_in_pixels: int
+    height_in_pixels: int
+    fx_in_pixels: float
+    fy_in_pixels: float
+    cx_in_pixels: float
+    cy_in_pixels: float
+
+    @property
+    def matrix(self) -> FloatArray:
+        return np.array(
+            [
+                [self.fx_in_pixels, 0.0, self.cx_in_pixels],
+                [0.0, self.fy_in_pixels, self.cy_in_pixels],
+                [0.0, 0.0, 1.0],
+            ]
+        )
+
+    def project(self, points_in_camera: npt.ArrayLike) -> FloatArray:
+        """(n, 3) points in the optical frame to (n, 2) pixel coordinates (u right, v down)."""
+        points = np.asarray(points_in_camera, dtype=np.float64).reshape(-1, 3)
+        z = points[:, 2]
+        if np.any(z <= 0.0):
+            raise ValueError("cannot project a point at or behind the camera plane (z <= 0)")
+        u = self.fx_in_pixels * points[:, 0] / z + self.cx_in_pixels
+        v = self.fy_in_pixels * points[:, 1] / z + self.cy_in_pixels
+        return np.stack([u, v], axis=1)
+
+    def deproject(self, pixels: npt.ArrayLike, depth_in_meters: npt.ArrayLike) -> FloatArray:
+        """(n, 2) pixels with (n,) depths along the optical axis to (n, 3) points."""
+        uv = np.asarray(pixels, dtype=np.float64).reshape(-1, 2)
+        z = np.asarray(depth_in_meters, dtype=np.float64).reshape(-1)
+        x = (uv[:, 0] - self.cx_in_pixels) / self.fx_in_pixels * z
+        y = (uv[:, 1] - self.cy_in_pixels) / self.fy_in_pixels * z
+        return np.stack([x, y, z], axis=1)
