@@ -19,7 +19,7 @@ from unfold_towel.arms.model import ArmChain, CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName
 
-from unfold_towel.geometry import FloatArray, JointConfiguration, transform_points
+from unfold_towel.geometry import FloatArray, JointConfiguration, invert_pose, transform_points
 
 _ORACLE_RESTARTS = 64
 _NUMERICAL_TOLERANCE = 1e-9
@@ -64,7 +64,7 @@ def sample_grasp_target(cell: CellModel, rng: np.random.Generator) -> GraspPose:
         point = hold + np.array(
             [rng.uniform(-0.05, 0.1), rng.uniform(-0.45, 0.45), rng.uniform(-0.9, -0.05)]
         )
-        in_camera = transform_points(np.linalg.inv(camera_in_base), point)[0]
+        in_camera = transform_points(invert_pose(camera_in_base), point)[0]
         if in_camera[2] <= 0:
             continue
         u, v = intrinsics.project(in_camera)[0]
@@ -102,11 +102,11 @@ def limit_violation(chain: ArmChain, trajectory: ArmTrajectory, rate_hz: float =
     ``_NUMERICAL_TOLERANCE`` is floating-point rounding of a limit reached exactly.
     """
     samples = trajectory.sample(rate_hz)
-    excess = [
-        np.max(np.maximum(chain.lower - samples.position, 0.0) / 1.0),
-        np.max(np.maximum(samples.position - chain.upper, 0.0) / 1.0),
-        np.max(np.abs(samples.velocity) / chain.max_velocity) - 1.0,
-        np.max(np.abs(samples.acceleration) / chain.max_acceleration) - 1.0,
+    excess: list[float] = [
+        float(np.max(chain.lower - samples.position)),
+        float(np.max(samples.position - chain.upper)),
+        float(np.max(np.abs(samples.velocity) / chain.max_velocity)) - 1.0,
+        float(np.max(np.abs(samples.acceleration) / chain.max_acceleration)) - 1.0,
     ]
     if len(samples.time_s) > 1:
         jerk = np.diff(samples.acceleration, axis=0) / np.diff(samples.time_s)[:, None]

@@ -65,7 +65,8 @@ class CellModel:
     def from_config(cls, config: CellConfig) -> CellModel:
         urdf = compose_cell_urdf(config)
         model = pin.buildModelFromXML(urdf)
-        arms = {name: _arm_chain(model, config, name) for name in ("left", "right")}
+        names: tuple[ArmName, ...] = ("left", "right")
+        arms = {name: _arm_chain(model, config, name) for name in names}
         order = np.concatenate([arms["left"].q_indices, arms["right"].q_indices])
         if sorted(order.tolist()) != list(range(model.nq)):
             raise ConfigError(

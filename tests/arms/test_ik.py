@@ -39,9 +39,9 @@ def test_fk_ik_round_trip_on_random_reachable_poses(
         assert np.array_equal(q[cell.arms["left"].q_indices], q_hold[cell.arms["left"].q_indices])
         assert chain.within_limits(q[chain.q_indices])
         assert planner.checker.is_clear(q)
-        position_error = np.linalg.norm(tcp[:3, 3] - target.position_in_base)
+        position_error = float(np.linalg.norm(tcp[:3, 3] - target.position_in_base))
         angle_error = angle_between(tcp[:3, 2], target.approach_in_base)
-        converged += position_error <= 1e-3 and angle_error <= np.radians(1.0)
+        converged += int(position_error <= 1e-3 and angle_error <= np.radians(1.0))
     assert converged / len(targets) >= 0.99
 
 
