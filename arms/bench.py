@@ -18,7 +18,6 @@ from unfold_towel.arms.ik import GraspPose
 from unfold_towel.arms.model import ArmChain, CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName
-
 from unfold_towel.geometry import FloatArray, JointConfiguration, invert_pose, transform_points
 
 _ORACLE_RESTARTS = 64
@@ -49,9 +48,10 @@ def holding_configuration(planner: GraspPlanner) -> tuple[ArmName, JointConfigur
 
 
 def sample_grasp_target(cell: CellModel, rng: np.random.Generator) -> GraspPose:
-    """A pinch grasp on a towel hanging in view: a point the camera sees, between the hold
-    point and 0.9 m below it, approached from the robot's side within 50 degrees of the
-    camera's viewing axis reversed, fingers closing in any direction.
+    """A pinch grasp on a towel hanging in view: a point the camera sees, within 0.3 m
+    sideways of the hold point and between 5 and 80 cm below it, approached from the
+    robot's side within 50 degrees of the camera's viewing axis reversed, fingers
+    closing in any direction.
     """
     config = cell.config
     camera_in_base = config.camera.pose_in_base.matrix
@@ -62,7 +62,7 @@ def sample_grasp_target(cell: CellModel, rng: np.random.Generator) -> GraspPose:
     towards_camera /= np.linalg.norm(towards_camera)
     while True:
         point = hold + np.array(
-            [rng.uniform(-0.05, 0.1), rng.uniform(-0.45, 0.45), rng.uniform(-0.9, -0.05)]
+            [rng.uniform(-0.05, 0.1), rng.uniform(-0.3, 0.3), rng.uniform(-0.8, -0.05)]
         )
         in_camera = transform_points(invert_pose(camera_in_base), point)[0]
         if in_camera[2] <= 0:
@@ -81,17 +81,17 @@ def sample_grasp_target(cell: CellModel, rng: np.random.Generator) -> GraspPose:
 def is_reachable(
     planner: GraspPlanner, arm: ArmName, target: GraspPose, q: JointConfiguration
 ) -> bool:
-    planning = planner.cell.config.planning
-    for distance in (
-        planning.approach_distance_m,
-        planning.pregrasp_distance_m,
-        0.0,
-        planning.retreat_distance_m,
-    ):
-        try:
-            planner.ik.solve(arm, target.offset(distance), q, restarts=_ORACLE_RESTARTS)
-        except PlanningError:
-            return False
+    """The oracle: a grasp is reachable when an exhaustive search finds a whole plan for
+    it, from four times the planner's seeds plus as many uniform random ones.
+    """
+    chain = planner.cell.arms[arm]
+    rng = np.random.default_rng(1)
+    library = list(planner.ik.seeds(arm, q, target, restarts=_ORACLE_RESTARTS))
+    seeds = [*library, *(rng.uniform(chain.lower, chain.upper) for _ in range(_ORACLE_RESTARTS))]
+    try:
+        planner.plan(arm, target, q, seeds=seeds)
+    except PlanningError:
+        return False
     return True
 
 

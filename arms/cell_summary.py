@@ -51,6 +51,8 @@ def describe_cell(cell: CellModel) -> str:
     lines.append(
         f"collision: {len(cell.collision_model.geometryObjects)} envelopes, "
         f"{planner.checker.pair_count} pairs checked, "
-        f"{len(planner.checker.disabled_pairs)} disabled (touching at home)"
+        f"{len(planner.checker.contact_only_pairs)} checked for contact only (closer than "
+        f"their clearance at home), {len(planner.checker.disabled_pairs)} disabled "
+        "(overlapping at home)"
     )
     return "\n".join(lines)

@@ -7,8 +7,8 @@ is an error, so a caller holding a plan holds something safe to execute.
 
 from __future__ import annotations
 
-import math
 import time
+from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -18,7 +18,6 @@ from unfold_towel.arms.ik import GraspIK, GraspPose
 from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory, Segment, plan_segment
 from unfold_towel.configs.cell import ArmName
-
 from unfold_towel.geometry import FloatArray, JointConfiguration
 
 
@@ -35,7 +34,6 @@ class GraspPlan:
     arm: ArmName
     waypoints: tuple[Waypoint, ...]
     trajectory: ArmTrajectory
-    checked_samples: int
     stage_ms: dict[str, float] = field(default_factory=dict)
 
     def waypoint(self, label: str) -> Waypoint:
@@ -47,9 +45,14 @@ class GraspPlanner:
         self.cell = cell
         self.checker = CollisionChecker(cell)
         self.ik = GraspIK(cell, self.checker)
-        self._reach = {name: _joint_reach(cell, name) for name in cell.arms}
 
-    def plan(self, arm: ArmName, target: GraspPose, q_start: JointConfiguration) -> GraspPlan:
+    def plan(
+        self,
+        arm: ArmName,
+        target: GraspPose,
+        q_start: JointConfiguration,
+        seeds: Iterable[FloatArray] | None = None,
+    ) -> GraspPlan:
         """From ``q_start`` (whole cell, the other arm held still) to a grasp at ``target``.
 
         Each IK seed gives one candidate plan: the approach is solved from the
@@ -71,7 +74,9 @@ class GraspPlanner:
         )
         stage_ms = {"ik": 0.0, "trajectory": 0.0, "collision": 0.0}
         failures: list[tuple[int, PlanningError]] = []
-        for seed in self.ik.seeds(arm, q_start):
+        if seeds is None:
+            seeds = self.ik.seeds(arm, q_start, target)
+        for seed in seeds:
             try:
                 return self._candidate(arm, q_start, seed, poses, stage_ms)
             except _CandidateFailedError as failed:
@@ -89,17 +94,19 @@ class GraspPlanner:
         planning = self.cell.config.planning
         chain = self.cell.arms[arm]
         started = time.perf_counter()
-        waypoints: list[Waypoint] = []
-        q = q_start
-        for stage, (label, pose) in enumerate(poses):
+        # The grasp is the most cluttered waypoint (deepest in, nearest the towel and the
+        # other arm), so it picks the branch; the others continue outward from it.
+        by_label = dict(poses)
+        solved: dict[str, FloatArray] = {}
+        for stage, (label, seeded_by) in enumerate(_SOLVE_ORDER):
+            q_seed = q_start if seeded_by is None else solved[seeded_by]
+            seed_arm = seed if seeded_by is None else q_seed[chain.q_indices]
             try:
-                q = self.ik.solve_from_seeds(
-                    arm, pose, q, [seed if stage == 0 else q[chain.q_indices]]
-                )
+                solved[label] = self.ik.solve_from_seeds(arm, by_label[label], q_seed, [seed_arm])
             except PlanningError as error:
                 stage_ms["ik"] += (time.perf_counter() - started) * 1e3
                 raise _CandidateFailedError(stage, error) from error
-            waypoints.append(Waypoint(label, pose, q))
+        waypoints = [Waypoint(label, pose, solved[label]) for label, pose in poses]
         stage_ms["ik"] += (time.perf_counter() - started) * 1e3
         started = time.perf_counter()
         segments: list[Segment] = []
@@ -113,43 +120,42 @@ class GraspPlanner:
         stage_ms["trajectory"] += (time.perf_counter() - started) * 1e3
         started = time.perf_counter()
         try:
-            checked = self._check_path(arm, q_start, trajectory)
+            self._check_path(arm, q_start, trajectory)
         except CollisionError as error:
             raise _CandidateFailedError(len(poses), error) from error
         finally:
             stage_ms["collision"] += (time.perf_counter() - started) * 1e3
-        return GraspPlan(arm, tuple(waypoints), trajectory, checked, dict(stage_ms))
+        return GraspPlan(arm, tuple(waypoints), trajectory, dict(stage_ms))
 
-    def _check_path(self, arm: ArmName, q_cell: FloatArray, trajectory: ArmTrajectory) -> int:
-        """Check the joint-space line of each segment at samples close enough that no point
-        of the arm travels more than ``collision_step_m`` from one to the next.
-
-        Against a still obstacle (table, other arm), a pair that keeps its
-        clearance at every sample therefore keeps at least its clearance less
-        half a step in between.
-        """
-        chain = self.cell.arms[arm]
+    def _check_path(self, arm: ArmName, q_cell: FloatArray, trajectory: ArmTrajectory) -> None:
+        """Every segment's swept joint-space line, as the collision checker bounds it."""
         step_m = self.cell.config.planning.collision_step_m
-        reach = self._reach[arm]
-        checked = 0
         elapsed = 0.0
         for segment in trajectory.segments:
-            delta = segment.goal - segment.start
-            count = max(1, math.ceil(float(np.abs(delta) @ reach) / step_m))
-            for s in np.linspace(0.0, 1.0, count + 1)[1:]:
-                q = q_cell.copy()
-                q[chain.q_indices] = segment.start + s * delta
-                checked += 1
-                if not self.checker.is_clear(q):
-                    contact = self.checker.first_contact(q)
-                    raise CollisionError(
-                        f"{arm} trajectory {segment.label}",
-                        contact.first if contact else "?",
-                        contact.second if contact else "?",
-                        elapsed + _time_at_fraction(segment, s),
-                    )
+            fraction = self.checker.first_break_on_line(
+                arm, q_cell, segment.start, segment.goal, step_m
+            )
+            if fraction is not None:
+                q = self.cell.with_arm(
+                    q_cell, arm, segment.start + fraction * (segment.goal - segment.start)
+                )
+                contact = self.checker.first_contact(q)
+                raise CollisionError(
+                    f"{arm} trajectory {segment.label}",
+                    contact.first if contact else "?",
+                    contact.second if contact else "?",
+                    elapsed + _time_at_fraction(segment, fraction),
+                )
             elapsed += segment.duration_s
-        return checked
+
+
+_SOLVE_ORDER: tuple[tuple[str, str | None], ...] = (
+    ("grasp", None),
+    ("pregrasp", "grasp"),
+    ("approach", "pregrasp"),
+    ("retreat", "grasp"),
+)
+"""Each waypoint and the one whose solution seeds it (None: the candidate's seed)."""
 
 
 class _CandidateFailedError(Exception):
@@ -165,29 +171,3 @@ def _time_at_fraction(segment: Segment, fraction: float) -> float:
     target = segment.start[moving] + fraction * (segment.goal[moving] - segment.start[moving])
     found = segment.trajectory.get_first_time_at_position(moving, float(target))
     return float(found) if found is not None else segment.duration_s * fraction
-
-
-def _joint_reach(cell: CellModel, arm: ArmName) -> FloatArray:
-    """For each joint of the arm, a bound on how far any collision envelope it moves lies
-    from its origin: rotating it by ``dq`` moves no such point more than ``reach * |dq|``.
-    """
-    model = cell.model
-    chain = cell.arms[arm]
-    joint_ids = [model.getJointId(name) for name in chain.joint_names]
-    reach = np.zeros(len(joint_ids))
-    for obj in cell.collision_model.geometryObjects:
-        if obj.parentJoint not in chain.pin_joint_ids:
-            continue
-        geometry = obj.geometry
-        extent = (
-            float(np.linalg.norm(obj.placement.translation))
-            + float(getattr(geometry, "halfLength", 0.0))
-            + float(getattr(geometry, "radius", 0.0))
-            + float(np.linalg.norm(getattr(geometry, "halfSide", np.zeros(3))))
-        )
-        position = joint_ids.index(obj.parentJoint)
-        # Walk from the geometry's joint back towards the base, adding link offsets.
-        for index in range(position, -1, -1):
-            reach[index] = max(reach[index], extent)
-            extent += float(np.linalg.norm(model.jointPlacements[joint_ids[index]].translation))
-    return reach

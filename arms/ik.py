@@ -12,6 +12,7 @@ residual reached, so the caller never receives a bad configuration.
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 
 import numpy as np
@@ -21,10 +22,14 @@ from unfold_towel.arms.collision import CollisionChecker
 from unfold_towel.arms.errors import CollisionError, UnreachableError
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import ArmName
-
 from unfold_towel.geometry import FloatArray, JointConfiguration, Vector3, angle_between
 
 _MAX_STEP_RAD = 0.4
+_SEED_METRES_PER_RADIAN = 0.2
+"""How a seed's approach-direction error trades against its position error."""
+_LIBRARY_SAMPLES = 12000
+_POSTURE_WEIGHT = 1e-3
+_POSTURE_RELEASE_M = 0.02
 _STALL_ITERATIONS = 30
 
 
@@ -107,6 +112,7 @@ class GraspIK:
             for arm in cell.arms.values()
         }
         self._solvers = {name: self._make_solver(name) for name in cell.arms}
+        self._library = {name: _seed_library(cell, checker, name) for name in cell.arms}
 
     def _make_solver(self, arm: ArmName) -> _ArmSolver:
         solver = placo.KinematicsSolver(self._robot)
@@ -123,27 +129,50 @@ class GraspIK:
         approach.configure("approach", "soft", 1.0)
         closing = solver.add_axisalign_task(frame, np.array([0.0, 1.0, 0.0]), np.eye(3)[1])
         closing.configure("closing", "soft", 0.0)
+        posture = solver.add_joints_task()
+        posture.configure("posture", "soft", _POSTURE_WEIGHT)
         solver.add_regularization_task(1e-6)
-        return _ArmSolver(solver, position, approach, closing)
+        return _ArmSolver(solver, position, approach, closing, posture)
 
     def residual(self, q: JointConfiguration, arm: ArmName, target: GraspPose) -> Residual:
         tcp = self._cell.tcp_pose(q, arm)
         return _residual(tcp, target)
 
     def seeds(
-        self, arm: ArmName, q_start: JointConfiguration, restarts: int | None = None
-    ) -> list[FloatArray]:
-        """Where descents start: ``q_start``'s arm, the arm's home, then seeded random
-        configurations, so the same inputs always give the same answer.
+        self,
+        arm: ArmName,
+        q_start: JointConfiguration,
+        target: GraspPose,
+        restarts: int | None = None,
+    ) -> Iterator[FloatArray]:
+        """Where descents start: ``q_start``'s arm, the arm's home and the library's
+        configurations, those whose TCP lies nearest the target first, so the same
+        inputs always give the same answer and most descents start on a
+        collision-free branch a few steps from the goal. Lazy: a caller that
+        succeeds early pays for no more seeds than it used.
         """
         chain = self._cell.arms[arm]
-        rng = np.random.default_rng(0)
         count = self._restarts if restarts is None else restarts
-        return [
-            np.asarray(q_start, dtype=np.float64)[chain.q_indices],
-            chain.home,
-            *(rng.uniform(chain.lower, chain.upper) for _ in range(count)),
-        ]
+        library = self._library[arm]
+        q_start = np.asarray(q_start, dtype=np.float64)
+        own = [q_start[chain.q_indices], chain.home]
+        tcps = [self._cell.tcp_pose(self._cell.with_arm(q_start, arm, q), arm) for q in own]
+        configurations = np.vstack([own, library.configurations])
+        positions = np.vstack([[t[:3, 3] for t in tcps], library.positions])
+        approaches = np.vstack([[t[:3, 2] for t in tcps], library.approaches])
+        distance = np.linalg.norm(positions - target.position_in_base, axis=1) + (
+            _SEED_METRES_PER_RADIAN
+            * np.arccos(np.clip(approaches @ target.approach_in_base, -1.0, 1.0))
+        )
+        # Nearest first, skipping configurations that would collide where the other arm is now.
+        given = 0
+        for index in np.argsort(distance, kind="stable"):
+            if given == count + len(own):
+                return
+            q_seed = self._cell.with_arm(q_start, arm, configurations[index])
+            if self._checker.is_clear(q_seed):
+                given += 1
+                yield configurations[index]
 
     def solve(
         self,
@@ -158,10 +187,16 @@ class GraspIK:
         Raises :class:`CollisionError` when every converged solution collides,
         :class:`UnreachableError` with the best residual when none converged.
         """
-        return self.solve_from_seeds(arm, target, q_start, self.seeds(arm, q_start, restarts))
+        return self.solve_from_seeds(
+            arm, target, q_start, self.seeds(arm, q_start, target, restarts)
+        )
 
     def solve_from_seeds(
-        self, arm: ArmName, target: GraspPose, q_start: JointConfiguration, seeds: list[FloatArray]
+        self,
+        arm: ArmName,
+        target: GraspPose,
+        q_start: JointConfiguration,
+        seeds: Iterable[FloatArray],
     ) -> JointConfiguration:
         chain = self._cell.arms[arm]
         q_start = np.asarray(q_start, dtype=np.float64)
@@ -208,6 +243,14 @@ class GraspIK:
             closing = np.asarray(target.closing_axis_in_base)
             parts.closing.targetAxis_world = closing
         parts.closing.configure("closing", "soft", 0.05 if prefer_roll else 0.0)
+        # A weak pull towards the seed keeps the seed's arm shape (elbow, wrist), which
+        # was collision-free, instead of folding into whatever reaches the target.
+        # Near the target it is released, so it cannot bias the converged solution.
+        parts.posture.set_joints(
+            {name: float(value) for name, value in zip(chain.joint_names, seed, strict=True)}
+        )
+        parts.posture.configure("posture", "soft", _POSTURE_WEIGHT)
+        posture_on = True
         residual = Residual(np.inf, np.inf, np.inf)
         best_score, best_iteration = np.inf, 0
         for iteration in range(self._max_iterations):
@@ -216,6 +259,9 @@ class GraspIK:
             residual = _residual(tcp, target)
             if self._converged(residual) and residual.position_m < self._position_tolerance / 4:
                 break
+            if posture_on and residual.position_m < _POSTURE_RELEASE_M:
+                parts.posture.configure("posture", "soft", 0.0)
+                posture_on = False
             score = _score(residual)
             if score < 0.99 * best_score:
                 best_score, best_iteration = score, iteration
@@ -246,6 +292,7 @@ class _ArmSolver:
     position: placo.PositionTask
     approach: placo.AxisAlignTask
     closing: placo.AxisAlignTask
+    posture: placo.JointsTask
 
 
 def _residual(tcp_in_base: FloatArray, target: GraspPose) -> Residual:
@@ -263,3 +310,29 @@ def _residual(tcp_in_base: FloatArray, target: GraspPose) -> Residual:
 
 def _score(residual: Residual) -> float:
     return residual.position_m + 0.1 * residual.approach_rad
+
+
+@dataclass(frozen=True)
+class _SeedLibrary:
+    """Collision-free configurations of one arm (other arm at home) and their TCP poses."""
+
+    configurations: FloatArray
+    positions: FloatArray
+    approaches: FloatArray
+
+
+def _seed_library(cell: CellModel, checker: CollisionChecker, arm: ArmName) -> _SeedLibrary:
+    chain = cell.arms[arm]
+    rng = np.random.default_rng(0)
+    home = cell.home()
+    kept, positions, approaches = [], [], []
+    for _ in range(_LIBRARY_SAMPLES):
+        q_arm = rng.uniform(chain.lower, chain.upper)
+        q = cell.with_arm(home, arm, q_arm)
+        if not checker.is_clear(q):
+            continue
+        tcp = cell.tcp_pose(q, arm)
+        kept.append(q_arm)
+        positions.append(tcp[:3, 3])
+        approaches.append(tcp[:3, 2])
+    return _SeedLibrary(np.array(kept), np.array(positions), np.array(approaches))

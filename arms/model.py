@@ -14,10 +14,9 @@ import coal
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-from unfold_towel.arms.capsules import enclosing_capsule
+from unfold_towel.arms.capsules import enclosing_capsules
 from unfold_towel.arms.cell_urdf import compose_cell_urdf, tcp_frame
 from unfold_towel.configs.cell import ArmName, CellConfig
-
 from unfold_towel.errors import ConfigError
 from unfold_towel.geometry import FloatArray, HomogeneousMatrix, JointConfiguration
 
@@ -174,19 +173,38 @@ def _capsule_geometry(model: pin.Model, meshes: pin.GeometryModel) -> pin.Geomet
     """Meshes replaced by their enclosing capsules; primitives (boxes) kept as they are."""
     result = pin.GeometryModel()
     for obj in meshes.geometryObjects:
-        geometry, placement = obj.geometry, obj.placement
-        if isinstance(geometry, coal.BVHModelBase):
-            capsule = enclosing_capsule(np.asarray(geometry.vertices()))
+        name = obj.name.removesuffix("_0")
+        geometry = obj.geometry
+        if not isinstance(geometry, coal.BVHModelBase):
+            _add(result, name, obj, geometry, obj.placement)
+            continue
+        vertices = np.asarray(geometry.vertices())
+        triangles = np.array(
+            [[geometry.tri_indices(i)[k] for k in range(3)] for i in range(geometry.num_tris)]
+        )
+        for index, capsule in enumerate(enclosing_capsules(vertices, triangles)):
             axis = capsule.end - capsule.start
             direction = axis / np.linalg.norm(axis) if capsule.length > 1e-9 else np.eye(3)[2]
             rotation = pin.Quaternion.FromTwoVectors(np.eye(3)[2], direction).matrix()
             centre = (capsule.start + capsule.end) / 2
-            placement = placement * pin.SE3(rotation, centre)
-            geometry = coal.Capsule(capsule.radius, capsule.length)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", UserWarning)  # pinocchio's deprecated-overload notice
-            copy = pin.GeometryObject(
-                obj.name.removesuffix("_0"), obj.parentFrame, obj.parentJoint, geometry, placement
+            _add(
+                result,
+                name if index == 0 else f"{name}_{index}",
+                obj,
+                coal.Capsule(capsule.radius, capsule.length),
+                obj.placement * pin.SE3(rotation, centre),
             )
-        result.addGeometryObject(copy)
     return result
+
+
+def _add(
+    result: pin.GeometryModel,
+    name: str,
+    source: pin.GeometryObject,
+    geometry: coal.CollisionGeometry,
+    placement: pin.SE3,
+) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)  # pinocchio's deprecated-overload notice
+        copy = pin.GeometryObject(name, source.parentFrame, source.parentJoint, geometry, placement)
+    result.addGeometryObject(copy)

@@ -14,7 +14,6 @@ from typing import Annotated, Any, Literal, get_args, get_origin
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
-
 from unfold_towel.errors import ConfigError
 from unfold_towel.geometry import CameraIntrinsics, HomogeneousMatrix, pose_from_xyz_rpy
 
@@ -182,15 +181,15 @@ class PlanningConfig(_Strict):
     min_arm_distance_m: NonNegativeFloat = 0.04
     min_table_distance_m: NonNegativeFloat = 0.02
     min_self_distance_m: NonNegativeFloat = 0.01
-    approach_distance_m: PositiveFloat = 0.20
-    pregrasp_distance_m: PositiveFloat = 0.05
-    retreat_distance_m: PositiveFloat = 0.15
+    approach_distance_m: PositiveFloat = 0.12
+    pregrasp_distance_m: PositiveFloat = 0.04
+    retreat_distance_m: PositiveFloat = 0.10
     grasp_speed_scale: Annotated[float, Field(gt=0.0, le=1.0)] = 0.3
     roll_tolerance_rad: Annotated[float, Field(ge=0.0, le=math.pi)] = math.pi
     ik_position_tolerance_m: PositiveFloat = 0.001
     ik_angle_tolerance_rad: PositiveFloat = math.radians(1.0)
     ik_max_iterations: int = Field(default=200, gt=0)
-    ik_restarts: int = Field(default=32, ge=0)
+    ik_restarts: int = Field(default=16, ge=0)
     collision_step_m: PositiveFloat = 0.03
 
 
@@ -218,9 +217,6 @@ class CellConfig(_Strict):
                     f"{sorted(self.models)}"
                 )
         return self
-
-    def urdf_path(self, model_name: str) -> Path:
-        return Path(self.models[model_name].urdf)
 
     @classmethod
     def from_yaml(cls, path: str | Path) -> CellConfig:

@@ -26,7 +26,7 @@ arms:
     # working limits, well inside the UR5's rated 3.15 rad/s.
     joints:
       left_shoulder_pan_joint:  {position: [-3.14159, 3.14159], velocity: 1.2, acceleration: 3.0, jerk: 20.0}
-      left_shoulder_lift_joint: {position: [-3.14159, 0.0],     velocity: 1.2, acceleration: 3.0, jerk: 20.0}
+      left_shoulder_lift_joint: {position: [-3.14159, 1.0],     velocity: 1.2, acceleration: 3.0, jerk: 20.0}
       left_elbow_joint:         {position: [-3.0, 3.0],         velocity: 1.5, acceleration: 3.0, jerk: 20.0}
       left_wrist_1_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
       left_wrist_2_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
@@ -44,7 +44,7 @@ arms:
     flange_link: right_tool0
     joints:
       right_shoulder_pan_joint:  {position: [-3.14159, 3.14159], velocity: 1.2, acceleration: 3.0, jerk: 20.0}
-      right_shoulder_lift_joint: {position: [-3.14159, 0.0],     velocity: 1.2, acceleration: 3.0, jerk: 20.0}
+      right_shoulder_lift_joint: {position: [-3.14159, 1.0],     velocity: 1.2, acceleration: 3.0, jerk: 20.0}
       right_elbow_joint:         {position: [-3.0, 3.0],         velocity: 1.5, acceleration: 3.0, jerk: 20.0}
       right_wrist_1_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
       right_wrist_2_joint:       {position: [-6.28318, 6.28318], velocity: 2.0, acceleration: 4.0, jerk: 30.0}
@@ -72,20 +72,24 @@ camera:
     projection_matrix: {rows: 3, cols: 4, data: [570.3, 0.0, 319.5, 0.0, 0.0, 570.3, 239.5, 0.0, 0.0, 0.0, 1.0, 0.0]}
 
 hold:
-  # Gripper A presents the towel 0.45 m in front of the stand, fingers
-  # pointing at the camera, so the towel hangs free of both arms.
+  # Gripper A presents the towel 0.55 m in front of the stand, pointing down
+  # with its fingers closing along x (across the towel's plane, which faces
+  # the camera). The holding arm then stays above the towel, out of the free
+  # arm's way, and the towel hangs far enough from the stand for the free
+  # gripper to approach it from behind.
   arm: left
-  tcp_in_base: {xyz: [0.45, 0.05, 1.45], rpy: [0.0, 1.5707963, 0.0]}
+  tcp_in_base: {xyz: [0.55, 0.0, 1.40], rpy: [3.1415927, 0.0, 1.5707963]}
 
 table:
-  # The stand's top, on which both arms are mounted.
+  # The stand's top, on which both arms are mounted near its front edge, so
+  # that they can reach down in front of it.
   height_m: 1.0
-  x_range_m: [-0.45, 0.15]
+  x_range_m: [-0.45, 0.08]
   y_range_m: [-0.75, 0.75]
 
 planning:
   min_arm_distance_m: 0.04
   min_table_distance_m: 0.02
-  approach_distance_m: 0.20
-  pregrasp_distance_m: 0.05
-  retreat_distance_m: 0.15
+  approach_distance_m: 0.12
+  pregrasp_distance_m: 0.04
+  retreat_distance_m: 0.10

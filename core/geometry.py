@@ -9,6 +9,7 @@ optical frames).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import TypeAlias
 
@@ -76,10 +77,15 @@ def transform_points(a_in_b: HomogeneousMatrix, points_in_a: npt.ArrayLike) -> F
 
 
 def angle_between(u: npt.ArrayLike, v: npt.ArrayLike) -> float:
-    """Angle in radians between two nonzero vectors, stable near 0 and pi."""
-    a = np.asarray(u, dtype=np.float64)
-    b = np.asarray(v, dtype=np.float64)
-    return float(np.arctan2(np.linalg.norm(np.cross(a, b)), float(np.dot(a, b))))
+    """Angle in radians between two nonzero 3-vectors, stable near 0 and pi.
+
+    Written out in scalars: it sits in IK's inner loop, where ``np.cross``
+    costs more than the rest of an iteration.
+    """
+    ax, ay, az = (float(c) for c in np.asarray(u, dtype=np.float64).reshape(3))
+    bx, by, bz = (float(c) for c in np.asarray(v, dtype=np.float64).reshape(3))
+    cx, cy, cz = ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx
+    return math.atan2(math.sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz)
 
 
 @dataclass(frozen=True)

@@ -6,15 +6,9 @@ from unfold_towel.arms.errors import CollisionError, UnreachableError
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.ik import GraspPose
 from unfold_towel.arms.model import CellModel
-
 from unfold_towel.geometry import JointConfiguration, angle_between
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="measured 147/150 (98%) on this seed; the remaining "
-    "misses converge onto colliding branches (issue 2 acceptance is 99%)",
-)
 def test_fk_ik_round_trip_on_random_reachable_poses(
     cell: CellModel, planner: GraspPlanner, q_hold: JointConfiguration
 ) -> None:

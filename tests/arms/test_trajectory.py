@@ -46,6 +46,6 @@ def test_joints_move_in_proportion(cell: CellModel) -> None:
 def test_out_of_limit_goal_is_refused(cell: CellModel) -> None:
     chain = cell.arms["left"]
     goal = chain.home.copy()
-    goal[1] = 0.5  # shoulder lift above its upper limit of 0
+    goal[1] = 1.5  # shoulder lift above its upper limit of 1.0
     with pytest.raises(LimitError, match="outside the joint limits"):
         plan_segment(chain, "to bad", chain.home, goal)
