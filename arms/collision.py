@@ -167,16 +167,17 @@ class CollisionChecker:
         delta = np.asarray(goal, dtype=np.float64) - np.asarray(start, dtype=np.float64)
         groups = self._swept[arm]
         sweeps = [float(np.abs(delta) @ reach) for reach, _ in groups]
-        due = [0.0 if sweep > 0.0 else 1.0 for sweep in sweeps]
-        due[0] = min(due[0], 0.0)  # the start is tested once, whatever moves
+        due = [0.0] * len(groups)  # groups the move cannot change are tested once, at 0
         q = np.array(q_cell, dtype=np.float64)
+        model, data = self._model, self._data
         s = 0.0
         while True:
             q[chain.q_indices] = start + s * delta
+            pin.forwardKinematics(model, data, q)
             for index, (_, pairs) in enumerate(groups):
                 if due[index] > s + 1e-12:
                     continue
-                slack = pairs.closest_slack(q)
+                slack = pairs.closest_slack(data)
                 if slack < 0.0:
                     return s
                 sweep = sweeps[index]
@@ -187,17 +188,22 @@ class CollisionChecker:
 
 
 class _PairSet:
-    """Some collision pairs of the cell with their own Pinocchio geometry data."""
+    """Some collision pairs of the cell, in a geometry model holding only their envelopes,
+    so that placing them after forward kinematics costs only what they need.
+    """
 
     def __init__(
         self, cell: CellModel, geometry: pin.GeometryModel, pairs: list[tuple[int, int, float]]
     ) -> None:
         self._model = cell.model
         self._data = cell.model.createData()
-        self._geometry = geometry.copy()
-        self._geometry.removeAllCollisionPairs()
+        used = sorted({index for i, j, _ in pairs for index in (i, j)})
+        local = {index: position for position, index in enumerate(used)}
+        self._geometry = pin.GeometryModel()
+        for index in used:
+            self._geometry.addGeometryObject(geometry.geometryObjects[index])
         for i, j, _ in pairs:
-            self._geometry.addCollisionPair(pin.CollisionPair(i, j))
+            self._geometry.addCollisionPair(pin.CollisionPair(local[i], local[j]))
         self._geometry_data = pin.GeometryData(self._geometry)
         self._margins = np.array([margin for _, _, margin in pairs])
         for k, margin in enumerate(self._margins):
@@ -213,15 +219,15 @@ class _PairSet:
             self._model, self._data, self._geometry, self._geometry_data, q, True
         )
 
-    def closest_slack(self, q: FloatArray) -> float:
-        """A lower bound on (distance - clearance) over the set: the closest pair's
-        distance less the largest clearance, exact when the pairs share one.
+    def closest_slack(self, data: pin.Data) -> float:
+        """A lower bound on (distance - clearance) over the set at the joint placements of
+        ``data`` (forward kinematics already done): the closest pair's distance less the
+        largest clearance, exact when the pairs share one.
         """
         if self.size == 0:
             return np.inf
-        closest = pin.computeDistances(
-            self._model, self._data, self._geometry, self._geometry_data, q
-        )
+        pin.updateGeometryPlacements(self._model, data, self._geometry, self._geometry_data)
+        closest = pin.computeDistances(self._geometry, self._geometry_data)
         distance = self._geometry_data.distanceResults[closest].min_distance
         return float(distance - self._max_margin)
 

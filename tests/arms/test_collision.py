@@ -33,6 +33,6 @@ def test_swept_check_is_sound_against_dense_sampling(
         else:
             refused += 1
             q_break = cell.with_arm(q_hold, "right", start + broke * (goal - start))
-            assert not planner.checker.is_clear(q_break)
+            assert float(planner.checker.clearance_slacks(q_break).min()) < 1e-6
     assert passed >= 5
     assert refused >= 5
