@@ -6,9 +6,9 @@ from unfold_towel.arms.cell_urdf import gripper_links
 from unfold_towel.arms.collision import CollisionChecker
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import load_cell
+from unfold_towel.geometry import invert_pose
 
 from tests.conftest import BAXTER_YAML
-from unfold_towel.geometry import invert_pose
 
 
 def test_one_model_with_prefixed_arms(cell: CellModel) -> None:
