@@ -33,8 +33,11 @@ class ArmsBenchResult:
     max_limit_violation: float
     collisions: int
     rejected_unreachable: int
+    baseline: dict[str, float]
+    """The same targets planned from 16 uniform random IK seeds, the classic restart
+    scheme, instead of the seed library: success rate and median time."""
 
-    def as_dict(self) -> dict[str, float | int]:
+    def as_dict(self) -> dict[str, object]:
         return dict(self.__dict__)
 
 
@@ -152,6 +155,19 @@ def run_arms_bench(cell: CellModel, count: int, seed: int) -> ArmsBenchResult:
         worst = max(worst, excess)
         violations += excess > 0
         collisions += _collides(planner, plan, q)
+    baseline_times: list[float] = []
+    baseline_successes = 0
+    chain = cell.arms[arm]
+    baseline_rng = np.random.default_rng(seed + 1)
+    for target in targets:
+        seeds = [baseline_rng.uniform(chain.lower, chain.upper) for _ in range(16)]
+        started = time.perf_counter()
+        try:
+            planner.plan(arm, target, q, seeds=seeds)
+            baseline_successes += 1
+        except PlanningError:
+            pass
+        baseline_times.append((time.perf_counter() - started) * 1e3)
     ordered = sorted(times)
     return ArmsBenchResult(
         targets=count,
@@ -161,4 +177,8 @@ def run_arms_bench(cell: CellModel, count: int, seed: int) -> ArmsBenchResult:
         max_limit_violation=worst,
         collisions=collisions,
         rejected_unreachable=rejected,
+        baseline={
+            "ik_success_rate": baseline_successes / count,
+            "median_plan_ms": statistics.median(baseline_times),
+        },
     )

@@ -75,7 +75,9 @@ class GraspPlanner:
         stage_ms = {"ik": 0.0, "trajectory": 0.0, "collision": 0.0}
         failures: list[tuple[int, PlanningError]] = []
         if seeds is None:
-            seeds = self.ik.seeds(arm, q_start, target)
+            seeds = self.ik.seeds(
+                arm, q_start, target, metres_per_joint_radian=_METRES_PER_JOINT_RADIAN
+            )
         for seed in seeds:
             try:
                 return self._candidate(arm, q_start, seed, poses, stage_ms)
@@ -148,6 +150,9 @@ class GraspPlanner:
                 )
             elapsed += segment.duration_s
 
+
+_METRES_PER_JOINT_RADIAN = 0.03
+"""How much a seed's joint distance from the start counts against its TCP distance."""
 
 _SOLVE_ORDER: tuple[tuple[str, str | None], ...] = (
     ("grasp", None),

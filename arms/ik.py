@@ -144,12 +144,17 @@ class GraspIK:
         q_start: JointConfiguration,
         target: GraspPose,
         restarts: int | None = None,
+        metres_per_joint_radian: float = 0.0,
     ) -> Iterator[FloatArray]:
         """Where descents start: ``q_start``'s arm, the arm's home and the library's
         configurations, those whose TCP lies nearest the target first, so the same
         inputs always give the same answer and most descents start on a
         collision-free branch a few steps from the goal. Lazy: a caller that
         succeeds early pays for no more seeds than it used.
+
+        ``metres_per_joint_radian`` also ranks seeds by how far the joints must
+        move from ``q_start``, for a caller that will then move the arm there:
+        short moves sweep less, so they collide less and cost less to check.
         """
         chain = self._cell.arms[arm]
         count = self._restarts if restarts is None else restarts
@@ -160,9 +165,12 @@ class GraspIK:
         configurations = np.vstack([own, library.configurations])
         positions = np.vstack([[t[:3, 3] for t in tcps], library.positions])
         approaches = np.vstack([[t[:3, 2] for t in tcps], library.approaches])
-        distance = np.linalg.norm(positions - target.position_in_base, axis=1) + (
-            _SEED_METRES_PER_RADIAN
+        distance = (
+            np.linalg.norm(positions - target.position_in_base, axis=1)
+            + _SEED_METRES_PER_RADIAN
             * np.arccos(np.clip(approaches @ target.approach_in_base, -1.0, 1.0))
+            + metres_per_joint_radian
+            * np.abs(configurations - q_start[chain.q_indices]).sum(axis=1)
         )
         # Nearest first, skipping configurations that would collide where the other arm is now.
         given = 0
