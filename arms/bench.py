@@ -41,15 +41,6 @@ class ArmsBenchResult:
         return dict(self.__dict__)
 
 
-def holding_configuration(planner: GraspPlanner) -> tuple[ArmName, JointConfiguration]:
-    """The cell with gripper A at the hold pose and the free arm at home."""
-    config = planner.cell.config
-    target = GraspPose.from_tcp_pose(config.hold.tcp_in_base.matrix)
-    q = planner.ik.solve(config.hold.arm, target, planner.cell.home())
-    free: ArmName = "right" if config.hold.arm == "left" else "left"
-    return free, q
-
-
 def sample_grasp_target(cell: CellModel, rng: np.random.Generator) -> GraspPose:
     """A pinch grasp on a towel hanging in view: a point the camera sees, within 0.3 m
     sideways of the hold point and between 5 and 80 cm below it, approached from the
@@ -130,7 +121,7 @@ def _collides(planner: GraspPlanner, plan: GraspPlan, q: FloatArray) -> bool:
 
 def run_arms_bench(cell: CellModel, count: int, seed: int) -> ArmsBenchResult:
     planner = GraspPlanner(cell)
-    arm, q = holding_configuration(planner)
+    arm, q = planner.holding_configuration()
     rng = np.random.default_rng(seed)
     times: list[float] = []
     successes = violations = collisions = rejected = 0

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 from unfold_towel.arms.grasp_plan import GraspPlanner
-from unfold_towel.arms.ik import GraspPose
 from unfold_towel.arms.model import CellModel
 
 
@@ -16,9 +15,7 @@ def describe_cell(cell: CellModel) -> str:
     config = cell.config
     planner = GraspPlanner(cell)
     hold = config.hold
-    q_hold = planner.ik.solve(
-        hold.arm, GraspPose.from_tcp_pose(hold.tcp_in_base.matrix), cell.home()
-    )
+    _, q_hold = planner.holding_configuration()
     lines = [f"cell: {config.name} (backend: {config.backend}, base frame: {config.base_frame})"]
     for name, chain in cell.arms.items():
         arm = config.arms[name]

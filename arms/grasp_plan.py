@@ -46,6 +46,21 @@ class GraspPlanner:
         self.checker = CollisionChecker(cell)
         self.ik = GraspIK(cell, self.checker)
 
+    def holding_configuration(self) -> tuple[ArmName, JointConfiguration]:
+        """The free arm's name, and the cell with gripper A at its hold pose and the free
+        arm at home: where every unfolding step starts. Like a plan, it prefers the
+        solution nearest home in joint space, the one the arm reaches with least sweep.
+        """
+        hold = self.cell.config.hold
+        target = GraspPose.from_tcp_pose(hold.tcp_in_base.matrix)
+        home = self.cell.home()
+        seeds = self.ik.seeds(
+            hold.arm, home, target, metres_per_joint_radian=_METRES_PER_JOINT_RADIAN
+        )
+        q = self.ik.solve_from_seeds(hold.arm, target, home, seeds)
+        free: ArmName = "right" if hold.arm == "left" else "left"
+        return free, q
+
     def plan(
         self,
         arm: ArmName,

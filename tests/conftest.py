@@ -5,11 +5,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import pytest
-from unfold_towel.arms.bench import holding_configuration
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import CellConfig, load_cell
-
 from unfold_towel.geometry import JointConfiguration
 
 REPO = Path(__file__).resolve().parents[1]
@@ -35,4 +33,4 @@ def planner(cell: CellModel) -> GraspPlanner:
 @pytest.fixture(scope="session")
 def q_hold(planner: GraspPlanner) -> JointConfiguration:
     """Left gripper at the hold pose, right arm at home."""
-    return holding_configuration(planner)[1]
+    return planner.holding_configuration()[1]
