@@ -21,7 +21,7 @@ from unfold_towel.configs.cell import ArmName
 from unfold_towel.geometry import FloatArray, JointConfiguration, invert_pose, transform_points
 
 _ORACLE_RESTARTS = 64
-_NUMERICAL_TOLERANCE = 1e-9
+_NUMERICAL_TOLERANCE = 1e-6
 
 
 @dataclass(frozen=True)
@@ -92,8 +92,9 @@ def is_reachable(
 def limit_violation(chain: ArmChain, trajectory: ArmTrajectory, rate_hz: float = 1000.0) -> float:
     """Largest excess over any limit, relative to that limit (0 when all are respected).
 
-    Jerk is the finite difference of the sampled accelerations. Excess below
-    ``_NUMERICAL_TOLERANCE`` is floating-point rounding of a limit reached exactly.
+    Jerk is the finite difference of the sampled accelerations. A relative excess
+    below ``_NUMERICAL_TOLERANCE`` is floating-point rounding of a limit that
+    ruckig reaches exactly, amplified by that finite difference (seen: 3.5e-9).
     """
     samples = trajectory.sample(rate_hz)
     excess: list[float] = [
