@@ -11,8 +11,7 @@ from __future__ import annotations
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
-from unfold_towel.configs.cell import ArmConfig, CellConfig, Origin, resolve_uri
-
+from unfold_towel.configs.cell import ArmConfig, CellConfig, GripperConfig, Origin, resolve_uri
 from unfold_towel.errors import ConfigError
 
 _NAMED_REFS = {"parent": "link", "child": "link", "mimic": "joint"}
@@ -128,20 +127,36 @@ def _check_arm(name: str, arm: ArmConfig, links: set[str], joints: set[str]) -> 
             )
 
 
+def gripper_boxes(
+    gripper: GripperConfig, opening_m: float
+) -> list[tuple[tuple[float, float, float], tuple[float, float, float]]]:
+    """(size, centre in the flange frame) of the body and both fingers at ``opening_m``.
+
+    One description for the collision model (fingers fully open, the
+    conservative envelope) and the simulated camera (fingers as they are).
+    """
+    tcp_z = gripper.tcp_in_flange.xyz[2]
+    body_depth = gripper.body_size_m[2]
+    finger_size = (gripper.finger_size_m[0], gripper.finger_size_m[1], gripper.finger_length_m)
+    z = tcp_z + _FINGERTIP_BEYOND_TCP_M - gripper.finger_length_m / 2
+    y = (opening_m + gripper.finger_size_m[1]) / 2
+    return [
+        (gripper.body_size_m, (0.0, 0.0, body_depth / 2)),
+        (finger_size, (0.0, y, z)),
+        (finger_size, (0.0, -y, z)),
+    ]
+
+
 def _append_gripper(robot: ET.Element, arm: str, config: ArmConfig) -> None:
     """Body, two fingers at full opening (the conservative envelope) and the TCP frame."""
     gripper = config.gripper
     body_link, finger_a, finger_b = gripper_links(arm)
-    tcp_z = gripper.tcp_in_flange.xyz[2]
-    body_depth = gripper.body_size_m[2]
-    _box_link(robot, body_link, gripper.body_size_m, (0.0, 0.0, body_depth / 2))
+    body, finger_a_box, finger_b_box = gripper_boxes(gripper, gripper.max_opening_m)
+    _box_link(robot, body_link, body[0], body[1])
     _fixed_joint(robot, f"{body_link}_joint", config.flange_link, body_link, Origin())
-    finger_size = (gripper.finger_size_m[0], gripper.finger_size_m[1], gripper.finger_length_m)
-    for sign, finger in ((1.0, finger_a), (-1.0, finger_b)):
-        _box_link(robot, finger, finger_size, (0.0, 0.0, 0.0))
-        y = sign * (gripper.max_opening_m + gripper.finger_size_m[1]) / 2
-        z = tcp_z + _FINGERTIP_BEYOND_TCP_M - gripper.finger_length_m / 2
-        _fixed_joint(robot, f"{finger}_joint", config.flange_link, finger, Origin(xyz=(0.0, y, z)))
+    for finger, (size, centre) in ((finger_a, finger_a_box), (finger_b, finger_b_box)):
+        _box_link(robot, finger, size, (0.0, 0.0, 0.0))
+        _fixed_joint(robot, f"{finger}_joint", config.flange_link, finger, Origin(xyz=centre))
     ET.SubElement(robot, "link", name=tcp_frame(arm))
     _fixed_joint(
         robot, f"{tcp_frame(arm)}_joint", config.flange_link, tcp_frame(arm), gripper.tcp_in_flange

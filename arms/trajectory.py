@@ -17,7 +17,6 @@ import numpy.typing as npt
 from ruckig import InputParameter, Result, Ruckig, Synchronization, Trajectory
 from unfold_towel.arms.errors import LimitError, PlanningError
 from unfold_towel.arms.model import ArmChain
-
 from unfold_towel.geometry import FloatArray
 
 

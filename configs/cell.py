@@ -149,10 +149,40 @@ class CameraInfo(_Strict):
         return CameraIntrinsics(self.image_width, self.image_height, k[0], k[4], k[2], k[5])
 
 
+class DepthSensorConfig(_Strict):
+    """A structured-light depth sensor (Asus Xtion / Kinect v1 class).
+
+    Defaults follow Khoshelham and Elberink (2012): depth comes from disparity
+    against a projector 7.5 cm to the right, disparity is resolved in 1/8 pixel
+    steps and its noise (0.061 px at 570 px focal length) gives the published
+    axial noise of 1.425e-3 z^2 metres.
+    """
+
+    baseline_m: PositiveFloat = 0.075
+    disparity_noise_px: NonNegativeFloat = 0.061
+    subpixel_steps: int = Field(default=8, gt=0)
+    min_range_m: PositiveFloat = 0.5
+    max_range_m: PositiveFloat = 3.5
+    max_incidence_deg: float = Field(default=75.0, gt=0.0, le=90.0)
+    """Beyond this angle between ray and surface normal the speckle is lost."""
+    edge_jump_m: PositiveFloat = 0.03
+    """A neighbour this much farther or nearer marks a pixel as on a depth discontinuity."""
+    edge_dropout_probability: float = Field(default=0.5, ge=0.0, le=1.0)
+    edge_flying_probability: float = Field(default=0.1, ge=0.0, le=1.0)
+    """Of the discontinuity pixels not dropped, those returned at a depth between both sides."""
+
+    @model_validator(mode="after")
+    def _range_ordered(self) -> DepthSensorConfig:
+        if self.min_range_m >= self.max_range_m:
+            raise ValueError("min_range_m must be below max_range_m")
+        return self
+
+
 class CameraConfig(_Strict):
     frame_id: str = "camera_depth_optical_frame"
     pose_in_base: Origin
     camera_info: CameraInfo
+    sensor: DepthSensorConfig = DepthSensorConfig()
 
 
 class HoldConfig(_Strict):

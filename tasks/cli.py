@@ -44,11 +44,17 @@ def _parser() -> argparse.ArgumentParser:
     )
     commands = parser.add_subparsers(dest="command")
     bench = commands.add_parser("bench", help="run a benchmark and print its numbers")
-    bench.add_argument("suite", choices=["arms"])
-    bench.add_argument("--count", type=int, default=200)
+    bench.add_argument("suite", choices=["arms", "sim"])
+    bench.add_argument("--count", type=int, default=None, help="cases (arms: 200, sim: 20)")
     bench.add_argument("--seed", type=int, default=0)
     bench.add_argument("--json", action="store_true", help="print one JSON object on the last line")
     bench.add_argument("--config", type=Path, default=None, dest="bench_config")
+    simulate = commands.add_parser("simulate", help="write simulated frames with ground truth")
+    simulate.add_argument("--source", required=True, help="physics or layered")
+    simulate.add_argument("--seed", type=int, default=0)
+    simulate.add_argument("--count", type=int, default=1)
+    simulate.add_argument("--out", type=Path, required=True)
+    simulate.add_argument("--config", type=Path, default=None, dest="bench_config")
     return parser
 
 
@@ -58,6 +64,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "bench":
             return _bench(config_path, args.suite, args.count, args.seed, args.json)
+        if args.command == "simulate":
+            return _simulate(config_path, args.source, args.seed, args.count, args.out)
         if args.check:
             return _check(config_path)
         print(
@@ -85,20 +93,51 @@ def _check(config_path: Path) -> int:
     return EXIT_OK
 
 
-def _bench(config_path: Path, suite: str, count: int, seed: int, as_json: bool) -> int:
-    from unfold_towel.arms.bench import run_arms_bench
-    from unfold_towel.arms.model import CellModel
+def _bench(config_path: Path, suite: str, count: int | None, seed: int, as_json: bool) -> int:
     from unfold_towel.configs.cell import load_cell
 
+    count = {"arms": 200, "sim": 20}[suite] if count is None else count
     if count <= 0:
         print("unfold-towel: --count must be positive", file=sys.stderr)
         return EXIT_USAGE
-    cell = CellModel.from_config(load_cell(config_path))
-    result = run_arms_bench(cell, count, seed).as_dict()
+    config = load_cell(config_path)
+    result: dict[str, object]
+    if suite == "arms":
+        from unfold_towel.arms.bench import run_arms_bench
+        from unfold_towel.arms.model import CellModel
+
+        result = run_arms_bench(CellModel.from_config(config), count, seed).as_dict()
+    else:
+        from unfold_towel.robots.sim.bench import as_dict, run_sim_bench
+
+        result = as_dict(run_sim_bench(config, count, seed))
     if not as_json:
         for key, value in result.items():
-            print(f"{key:>22}: {value}")
+            print(f"{key:>24}: {value}")
     print(json.dumps(result))
+    return EXIT_OK
+
+
+def _simulate(config_path: Path, source: str, seed: int, count: int, out: Path) -> int:
+    from unfold_towel.configs.cell import load_cell
+    from unfold_towel.robots.sim.dataset import prepare_output, write_frame
+    from unfold_towel.robots.sim.sources import SOURCES, simulated_frame
+
+    if source not in SOURCES:
+        print(
+            f"unfold-towel: unknown --source '{source}'; expected one of {', '.join(SOURCES)}",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
+    if count <= 0:
+        print("unfold-towel: --count must be positive", file=sys.stderr)
+        return EXIT_USAGE
+    config = load_cell(config_path)
+    prepare_output(out)
+    for k in range(count):
+        simulated = simulated_frame(config, source, seed + k)
+        folder = write_frame(out, k, simulated.frame, simulated.truth)
+        print(f"{folder}: {source} seed {seed + k}")
     return EXIT_OK
 
 

@@ -7,7 +7,6 @@ from unfold_towel.arms.errors import CollisionError
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory, plan_segment
-
 from unfold_towel.geometry import JointConfiguration
 
 

@@ -7,9 +7,9 @@ import pytest
 import yaml
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import load_cell
+from unfold_towel.errors import ConfigError
 
 from tests.conftest import ROBOT_YAML
-from unfold_towel.errors import ConfigError
 
 
 def _raw() -> dict[str, Any]:

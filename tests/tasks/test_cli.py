@@ -61,3 +61,27 @@ def test_bench_arms_prints_json_last(capsys: pytest.CaptureFixture[str]) -> None
     assert 0.0 <= result["ik_success_rate"] <= 1.0
     assert result["max_limit_violation"] == 0.0
     assert result["collisions"] == 0
+
+
+def test_simulate_writes_frames_that_read_back(tmp_path: Path) -> None:
+    from unfold_towel.robots.sim.dataset import read_frame
+
+    out = tmp_path / "frames"
+    assert (
+        main(["simulate", "--source", "layered", "--seed", "3", "--count", "2", "--out", str(out)])
+        == 0
+    )
+    assert sorted(p.name for p in out.iterdir()) == ["000000", "000001"]
+    frame, truth = read_frame(out / "000001")
+    assert frame.depth_m.shape == (480, 640)
+    assert truth.source == "layered"
+
+
+def test_simulate_refuses_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["simulate", "--source", "fluid", "--out", str(tmp_path / "a")]) == 2
+    assert "unknown --source 'fluid'" in capsys.readouterr().err
+    assert not (tmp_path / "a").exists()
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    assert main(["simulate", "--source", "layered", "--out", str(blocker / "x")]) == 1
+    assert "cannot write to output folder" in capsys.readouterr().err

@@ -1,0 +1,111 @@
+"""The simulated depth camera: exact geometry first, then the sensor's imperfections.
+
+Rendering returns the ideal view with everything ground truth needs (which
+surface each pixel sees, its towel coordinates); ``capture`` turns the ideal
+view into what a real sensor would deliver: noisy depth in whole millimetres,
+as OpenNI drivers publish it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+from unfold_towel.configs.cell import DepthSensorConfig
+from unfold_towel.frame import DepthFrame, DepthImage
+from unfold_towel.geometry import (
+    CameraIntrinsics,
+    FloatArray,
+    HomogeneousMatrix,
+    invert_pose,
+    transform_points,
+)
+from unfold_towel.robots.sim.raster import face_normals, rasterize
+from unfold_towel.robots.sim.scene import SceneMesh, Surface
+from unfold_towel.robots.sim.sensor_noise import apply_sensor_model
+
+
+@dataclass(frozen=True)
+class IdealView:
+    """What a perfect camera sees; pixel (u, v) at ``[v, u]``."""
+
+    depth_m: npt.NDArray[np.float64]
+    """Depth along the optical axis, inf where nothing is seen."""
+    surface: npt.NDArray[np.uint8]
+    towel_ab: FloatArray
+    """(h, w, 2) towel coordinates of the visible towel point, NaN elsewhere."""
+    incidence_cos: FloatArray
+    """|cos| of the angle between ray and surface normal, 0 where nothing is seen."""
+
+
+def render_ideal(
+    scene: SceneMesh, camera_in_base: HomogeneousMatrix, intrinsics: CameraIntrinsics
+) -> IdealView:
+    points = transform_points(invert_pose(camera_in_base), scene.points)
+    raster = rasterize(points, scene.faces, intrinsics)
+    hit = raster.hit
+    surface = np.zeros(raster.face.shape, dtype=np.uint8)
+    surface[hit] = scene.surface[raster.face[hit]]
+    towel_ab = raster.interpolate(scene.faces, scene.towel_ab)
+    towel_ab[surface != Surface.TOWEL] = np.nan
+
+    normals = face_normals(points, scene.faces)
+    v, u = np.nonzero(hit)
+    rays = np.stack(
+        [
+            (u - intrinsics.cx_in_pixels) / intrinsics.fx_in_pixels,
+            (v - intrinsics.cy_in_pixels) / intrinsics.fy_in_pixels,
+            np.ones(len(u)),
+        ],
+        axis=1,
+    )
+    rays /= np.linalg.norm(rays, axis=1, keepdims=True)
+    incidence = np.zeros(raster.face.shape)
+    incidence[hit] = np.abs(np.sum(rays * normals[raster.face[hit]], axis=1))
+    return IdealView(raster.depth_m, surface, towel_ab, incidence)
+
+
+def capture(
+    view_depth_m: npt.NDArray[np.float64],
+    incidence_cos: FloatArray,
+    intrinsics: CameraIntrinsics,
+    camera_in_base: HomogeneousMatrix,
+    sensor: DepthSensorConfig,
+    rng: np.random.Generator,
+    frame_id: str,
+    stamp_s: float,
+) -> DepthFrame:
+    noisy = apply_sensor_model(view_depth_m, incidence_cos, intrinsics, sensor, rng)
+    return DepthFrame(
+        depth_m=millimetre_depth(noisy),
+        intrinsics=intrinsics,
+        camera_in_base=camera_in_base,
+        frame_id=frame_id,
+        stamp_s=stamp_s,
+    )
+
+
+def millimetre_depth(depth_m: npt.NDArray[np.floating]) -> DepthImage:
+    """Round to whole millimetres as the device does; exactly representable on disk as uint16."""
+    millimetres = np.round(np.asarray(depth_m, dtype=np.float64) * 1000.0)
+    return (millimetres / 1000.0).astype(np.float32)
+
+
+def incidence_from_normals(
+    normals_in_camera: FloatArray, intrinsics: CameraIntrinsics
+) -> FloatArray:
+    """|cos| between each pixel's ray and a per-pixel normal image (h, w, 3)."""
+    h, w = normals_in_camera.shape[:2]
+    u, v = np.meshgrid(np.arange(w), np.arange(h))
+    rays = np.stack(
+        [
+            (u - intrinsics.cx_in_pixels) / intrinsics.fx_in_pixels,
+            (v - intrinsics.cy_in_pixels) / intrinsics.fy_in_pixels,
+            np.ones_like(u, dtype=np.float64),
+        ],
+        axis=2,
+    )
+    rays /= np.linalg.norm(rays, axis=2, keepdims=True)
+    result: FloatArray = np.abs(np.sum(rays * normals_in_camera, axis=2))
+    return result

@@ -1,0 +1,100 @@
+"""Frames of a physically simulated towel hanging in gripper A, with ground truth."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from unfold_towel.configs.cell import CellConfig
+from unfold_towel.frame import DepthFrame
+from unfold_towel.robots.sim.cloth import ClothWorld
+from unfold_towel.robots.sim.depth_camera import capture, render_ideal
+from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_towel
+from unfold_towel.robots.sim.scene import SceneMesh, floor_mesh, gripper_mesh, table_mesh
+from unfold_towel.robots.sim.towel import Corner, TowelSpec
+from unfold_towel.robots.sim.truth import FrameTruth, corner_truths, project_point
+
+
+@dataclass(frozen=True)
+class SimulatedFrame:
+    frame: DepthFrame
+    truth: FrameTruth
+    hanging: Hanging | None = None
+
+
+def hanging_world(
+    cell: CellConfig,
+    rng: np.random.Generator,
+    towel: TowelSpec | None = None,
+    style: HangStyle | None = None,
+) -> tuple[ClothWorld, Hanging]:
+    """A settled towel in the holding gripper at the cell's hold pose."""
+    towel = TowelSpec.random(rng) if towel is None else towel
+    style = HangStyle.random(rng) if style is None else style
+    gripper = cell.arms[cell.hold.arm].gripper
+    world = ClothWorld(towel, list(cell.arms), gripper.pinch_radius_m)
+    hanging = hang_towel(
+        world,
+        cell.hold.arm,
+        cell.hold.tcp_in_base.matrix,
+        cell.camera.pose_in_base.matrix,
+        rng,
+        style,
+    )
+    return world, hanging
+
+
+def scene_of(world: ClothWorld, cell: CellConfig, held: Corner) -> SceneMesh:
+    towel_ab = world.towel.towel_coordinates(world.grid_uv, held)
+    parts = [SceneMesh.towel(world.vertices(), world.faces, towel_ab), table_mesh(cell.table)]
+    camera_x = cell.camera.pose_in_base.xyz[0]
+    parts.append(floor_mesh((-2.0, camera_x - 0.3), (-2.5, 2.5)))
+    for name, arm in cell.arms.items():
+        config = arm.gripper
+        opening = 0.0 if len(world.pinched(name)) else config.max_opening_m
+        parts.append(gripper_mesh(config, world.gripper_pose(name), opening))
+    return SceneMesh.merge(parts)
+
+
+def observe(
+    world: ClothWorld, cell: CellConfig, held: Corner, rng: np.random.Generator
+) -> SimulatedFrame:
+    """Render the world through the cell's camera: a sensor frame and its ground truth."""
+    camera = cell.camera
+    camera_in_base = camera.pose_in_base.matrix
+    intrinsics = camera.camera_info.intrinsics
+    view = render_ideal(scene_of(world, cell, held), camera_in_base, intrinsics)
+    frame = capture(
+        view.depth_m,
+        view.incidence_cos,
+        intrinsics,
+        camera_in_base,
+        camera.sensor,
+        rng,
+        camera.frame_id,
+        world.time_s,
+    )
+    towel = world.towel
+    vertices = world.vertices()
+    corners = vertices[[towel.corner_vertex(Corner(held.value ^ k)) for k in range(4)]]
+    truth = FrameTruth(
+        towel_size_m=(towel.width_m, towel.height_m),
+        held_corner=held.name,
+        gripper_pixel=project_point(
+            world.gripper_pose(cell.hold.arm)[:3, 3], camera_in_base, intrinsics
+        ),
+        corners=corner_truths(
+            corners, (towel.width_m, towel.height_m), view.towel_ab, camera_in_base, intrinsics
+        ),
+        towel_ab=view.towel_ab.astype(np.float32),
+        source="physics",
+    )
+    return SimulatedFrame(frame=frame, truth=truth)
+
+
+def physics_frame(cell: CellConfig, seed: int, spacing_m: float = 0.025) -> SimulatedFrame:
+    """One seeded hanging towel, settled and captured."""
+    rng = np.random.default_rng(seed)
+    world, hanging = hanging_world(cell, rng, TowelSpec.random(rng, spacing_m))
+    observed = observe(world, cell, hanging.held, rng)
+    return SimulatedFrame(observed.frame, observed.truth, hanging)

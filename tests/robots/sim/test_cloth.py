@@ -1,0 +1,95 @@
+"""Cloth physics: grippers really hold and release, and a corner hang ends corner-down."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from unfold_towel.configs.cell import CellConfig
+from unfold_towel.robots.sim.cloth import ClothWorld
+from unfold_towel.robots.sim.hanging import HangStyle, hang_towel
+from unfold_towel.robots.sim.towel import Corner, TowelSpec
+
+COARSE = 0.05  # fast enough for the suite; the benchmark runs the 2.5 cm grid
+
+
+def _hung(
+    config: CellConfig, seed: int, style: HangStyle = HangStyle.CLEAN
+) -> tuple[ClothWorld, Corner]:
+    towel = TowelSpec(0.5, 0.8, spacing_m=COARSE)
+    world = ClothWorld(towel, list(config.arms), 0.012)
+    hanging = hang_towel(
+        world,
+        config.hold.arm,
+        config.hold.tcp_in_base.matrix,
+        config.camera.pose_in_base.matrix,
+        np.random.default_rng(seed),
+        style,
+    )
+    assert hanging.settled
+    return world, hanging.held
+
+
+def test_towel_spec_rejects_bad_sizes() -> None:
+    with pytest.raises(ValueError, match="width_m must be positive"):
+        TowelSpec(-0.5, 0.8)
+    with pytest.raises(ValueError, match="spacing"):
+        TowelSpec(0.05, 0.8, spacing_m=0.04)
+
+
+def test_random_towels_stay_within_the_size_range() -> None:
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        towel = TowelSpec.random(rng)
+        sides = sorted([towel.width_m, towel.height_m])
+        assert sides[0] >= 0.3
+        assert sides[1] <= 0.9
+        assert 1.0 <= sides[1] / sides[0] <= 2.0 + 1e-9
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_clean_corner_hang_has_the_opposite_corner_lowest(config: CellConfig, seed: int) -> None:
+    world, held = _hung(config, seed)
+    towel = world.towel
+    lowest = int(np.argmin(world.vertices()[:, 2]))
+    assert lowest == towel.corner_vertex(Corner(held.value ^ 3))
+    # Hangs from the gripper and does not stretch: the corner-to-corner drop fits the diagonal.
+    grip = world.gripper_pose(config.hold.arm)[:3, 3]
+    drop = grip[2] - world.vertices()[lowest, 2]
+    assert 0.6 * np.hypot(0.5, 0.8) < drop < 1.02 * np.hypot(0.5, 0.8)
+
+
+def test_grippers_move_and_release_the_cloth(config: CellConfig) -> None:
+    world, _ = _hung(config, 3)
+    arm = config.hold.arm
+    lowest_before = world.vertices()[:, 2].min()
+    pose = world.gripper_pose(arm)
+    for _ in range(20):  # lift 10 cm over 0.5 s
+        pose[2, 3] += 0.005
+        world.set_gripper_pose(arm, pose)
+        world.step(0.025)
+    world.settle(max_s=3.0)
+    assert world.vertices()[:, 2].min() - lowest_before == pytest.approx(0.10, abs=0.02)
+
+    # The free gripper closes on the lowest point, then the first one lets go.
+    other = next(name for name in config.arms if name != arm)
+    low = int(np.argmin(world.vertices()[:, 2]))
+    grasp = np.eye(4)
+    grasp[:3, 3] = world.vertices()[low]
+    world.set_gripper_pose(other, grasp)
+    assert world.close(other) >= 1
+    world.open(arm)
+    assert len(world.pinched(arm)) == 0
+    world.settle(max_s=4.0)
+    points = world.vertices()
+    assert points[low, 2] == pytest.approx(grasp[2, 3], abs=0.02)
+    # Now it hangs from the other gripper: the former top is far below it.
+    assert points[:, 2].max() < grasp[2, 3] + 0.1
+    assert np.median(points[:, 2]) < grasp[2, 3] - 0.2
+    world.open(other)
+    world.step(0.6)
+    assert world.vertices()[:, 2].max() < grasp[2, 3] - 0.15  # dropped
+
+
+def test_pinched_fold_holds_extra_cloth(config: CellConfig) -> None:
+    world, _ = _hung(config, 4, HangStyle.PINCHED_FOLD)
+    assert len(world.pinched(config.hold.arm)) > 3
