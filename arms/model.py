@@ -18,9 +18,7 @@ from unfold_towel.arms.capsules import enclosing_capsules
 from unfold_towel.arms.cell_urdf import compose_cell_urdf, tcp_frame
 from unfold_towel.configs.cell import ArmName, CellConfig
 from unfold_towel.errors import ConfigError
-from unfold_towel.geometry import FloatArray, HomogeneousMatrix, JointConfiguration
-
-IntArray = npt.NDArray[np.int64]
+from unfold_towel.geometry import FloatArray, HomogeneousMatrix, IntArray, JointConfiguration
 
 
 @dataclass(frozen=True)

@@ -24,6 +24,8 @@ HomogeneousMatrix: TypeAlias = FloatArray
 JointConfiguration: TypeAlias = FloatArray
 """(n,) joint positions in radians (revolute) or metres (prismatic)."""
 
+IntArray: TypeAlias = npt.NDArray[np.int64]
+
 Vector3: TypeAlias = FloatArray
 """(3,) vector in metres, or a unit direction."""
 

@@ -197,10 +197,10 @@ class ClothWorld:
             steps += 1
             if steps % check == 0:
                 energy = self.kinetic_energy_j_per_kg()
+                if not np.isfinite(energy):
+                    raise FloatingPointError("the cloth simulation diverged")
                 if energy < threshold_j_per_kg and self.time_s - start_sim >= min_s:
                     break
-            if not np.all(np.isfinite(self.data.qpos)):
-                raise FloatingPointError("the cloth simulation diverged")
         return SettleResult(
             settled=energy < threshold_j_per_kg,
             sim_s=self.time_s - start_sim,

@@ -8,11 +8,12 @@ as OpenNI drivers publish it.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from unfold_towel.configs.cell import DepthSensorConfig
+from unfold_towel.configs.cell import CellConfig, DepthSensorConfig
 from unfold_towel.frame import DepthFrame, DepthImage
 from unfold_towel.geometry import (
     CameraIntrinsics,
@@ -22,7 +23,7 @@ from unfold_towel.geometry import (
     transform_points,
 )
 from unfold_towel.robots.sim.raster import face_normals, rasterize
-from unfold_towel.robots.sim.scene import SceneMesh, Surface
+from unfold_towel.robots.sim.scene import SceneMesh, Surface, room_mesh
 from unfold_towel.robots.sim.sensor_noise import apply_sensor_model
 
 
@@ -66,6 +67,36 @@ def render_ideal(
     return IdealView(raster.depth_m, surface, towel_ab, incidence)
 
 
+def composite(views: Sequence[IdealView]) -> tuple[IdealView, npt.NDArray[np.int64]]:
+    """The nearest of several views at every pixel, and which view that was (-1: none)."""
+    depth = np.stack([v.depth_m for v in views])
+    nearest = np.argmin(depth, axis=0)
+    picked = np.take_along_axis(depth, nearest[None], axis=0)[0]
+    seen = np.isfinite(picked)
+    which = np.where(seen, nearest, -1)
+    rows, cols = np.indices(picked.shape)
+    view = IdealView(
+        depth_m=picked,
+        surface=np.stack([v.surface for v in views])[nearest, rows, cols],
+        towel_ab=np.stack([v.towel_ab for v in views])[nearest, rows, cols],
+        incidence_cos=np.stack([v.incidence_cos for v in views])[nearest, rows, cols],
+    )
+    return view, which
+
+
+_ROOM_VIEWS: dict[str, IdealView] = {}
+
+
+def room_view(cell: CellConfig) -> IdealView:
+    """The table and floor as the cell's camera sees them: they never move, so render once."""
+    key = cell.model_dump_json(include={"camera", "table"})
+    if key not in _ROOM_VIEWS:
+        _ROOM_VIEWS[key] = render_ideal(
+            room_mesh(cell), cell.camera.pose_in_base.matrix, cell.camera.camera_info.intrinsics
+        )
+    return _ROOM_VIEWS[key]
+
+
 def capture(
     view_depth_m: npt.NDArray[np.float64],
     incidence_cos: FloatArray,
@@ -90,22 +121,3 @@ def millimetre_depth(depth_m: npt.NDArray[np.floating]) -> DepthImage:
     """Round to whole millimetres as the device does; exactly representable on disk as uint16."""
     millimetres = np.round(np.asarray(depth_m, dtype=np.float64) * 1000.0)
     return (millimetres / 1000.0).astype(np.float32)
-
-
-def incidence_from_normals(
-    normals_in_camera: FloatArray, intrinsics: CameraIntrinsics
-) -> FloatArray:
-    """|cos| between each pixel's ray and a per-pixel normal image (h, w, 3)."""
-    h, w = normals_in_camera.shape[:2]
-    u, v = np.meshgrid(np.arange(w), np.arange(h))
-    rays = np.stack(
-        [
-            (u - intrinsics.cx_in_pixels) / intrinsics.fx_in_pixels,
-            (v - intrinsics.cy_in_pixels) / intrinsics.fy_in_pixels,
-            np.ones_like(u, dtype=np.float64),
-        ],
-        axis=2,
-    )
-    rays /= np.linalg.norm(rays, axis=2, keepdims=True)
-    result: FloatArray = np.abs(np.sum(rays * normals_in_camera, axis=2))
-    return result

@@ -10,12 +10,13 @@ the camera, as a cell's wrist would.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from enum import Enum
 
 import numpy as np
 from unfold_towel.geometry import FloatArray, HomogeneousMatrix, invert_pose, transform_points
-from unfold_towel.robots.sim.cloth import ClothWorld, SettleResult
+from unfold_towel.robots.sim.cloth import ClothWorld
 from unfold_towel.robots.sim.towel import Corner
 
 PINCH_RAMP_S = 0.8
@@ -81,8 +82,9 @@ def hang_towel(
     if style is not HangStyle.CLEAN:
         extra = _extra_pinch_point(towel.width_m, towel.height_m, style, rng)
         behind = style is HangStyle.FLAP_BEHIND
-        result = _pinch_into(world, gripper, ab, np.array(extra), -facing if behind else facing)
-        sim_s, wall_s = result.sim_s, result.wall_s
+        sim_s, wall_s = _pinch_into(
+            world, gripper, ab, np.array(extra), -facing if behind else facing
+        )
     settle = world.settle()
     turn = _turn_to_face(world, tcp, camera_in_base[:3, 3])
     world.rotate_about_vertical(tcp, turn)
@@ -114,8 +116,11 @@ def _extra_pinch_point(
 
 def _pinch_into(
     world: ClothWorld, gripper: str, ab: FloatArray, point_ab: FloatArray, push: FloatArray
-) -> SettleResult:
-    """Draw the cloth at ``point_ab`` into the gripper, passing on the ``push`` side of it."""
+) -> tuple[float, float]:
+    """Draw the cloth at ``point_ab`` into the gripper, passing on the ``push`` side of it.
+
+    Returns the simulated and wall seconds it took.
+    """
     near = np.linalg.norm(ab - point_ab, axis=1) <= world.pinch_radius_m
     near &= ~np.isin(np.arange(len(ab)), world.pinched(gripper))
     index = np.flatnonzero(near)
@@ -127,18 +132,15 @@ def _pinch_into(
     goal[:, 1] *= 0.1  # squeezed between the fingers (closing axis y)
     detour = base_in_tcp[:3, :3] @ push * 0.15
     steps = 20
-    first_wall = world.settle(max_s=0.0, min_s=0.0)
-    sim0 = world.time_s
-    wall = first_wall.wall_s
+    sim0, wall0 = world.time_s, time.perf_counter()
+    control = 0.5 * (start + goal) + detour
     for k in range(1, steps + 1):
         s = k / steps
         # A quadratic Bezier through the detour side: a hand tucking cloth in.
-        control = 0.5 * (start + goal) + detour
         anchors = (1 - s) ** 2 * start + 2 * s * (1 - s) * control + s**2 * goal
         world.attach(gripper, index, anchors)
-        result = world.settle(max_s=PINCH_RAMP_S / steps, min_s=PINCH_RAMP_S / steps)
-        wall += result.wall_s
-    return SettleResult(True, world.time_s - sim0, wall, world.kinetic_energy_j_per_kg())
+        world.step(PINCH_RAMP_S / steps)
+    return world.time_s - sim0, time.perf_counter() - wall0
 
 
 def _turn_to_face(world: ClothWorld, pivot: FloatArray, camera: FloatArray) -> float:

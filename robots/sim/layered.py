@@ -24,14 +24,20 @@ from unfold_towel.geometry import (
     invert_pose,
     transform_points,
 )
-from unfold_towel.robots.sim.depth_camera import IdealView, capture, render_ideal
-from unfold_towel.robots.sim.physics_source import SimulatedFrame
-from unfold_towel.robots.sim.scene import SceneMesh, floor_mesh, gripper_mesh, table_mesh
+from unfold_towel.robots.sim.depth_camera import (
+    IdealView,
+    capture,
+    composite,
+    render_ideal,
+    room_view,
+)
+from unfold_towel.robots.sim.scene import Surface, gripper_mesh
 from unfold_towel.robots.sim.towel import Corner, TowelSpec
 from unfold_towel.robots.sim.truth import (
     EdgeTruth,
     FrameTruth,
     LayerTruth,
+    SimulatedFrame,
     corner_truths,
     project_point,
 )
@@ -56,8 +62,7 @@ class Piece:
 
     @property
     def area(self) -> float:
-        x, y = self.polygon.T
-        return float(0.5 * (x @ np.roll(y, -1) - y @ np.roll(x, -1)))
+        return _signed_area(self.polygon)
 
     def towel_ab(self, points: FloatArray) -> FloatArray:
         result: FloatArray = points @ self.plane_to_towel[:, :2].T + self.plane_to_towel[:, 2]
@@ -218,20 +223,11 @@ def _signed_area(polygon: FloatArray) -> float:
     return float(0.5 * (x @ np.roll(y, -1) - y @ np.roll(x, -1)))
 
 
-@dataclass(frozen=True)
-class _PixelHits:
-    depth_m: FloatArray
-    piece: np.ndarray
-    towel_ab: FloatArray
-    incidence_cos: FloatArray
-
-
 def _trace(
-    layered: LayeredTowel, camera_in_base: HomogeneousMatrix, intrinsics: CameraIntrinsics
-) -> _PixelHits:
-    """Front-most piece, depth and towel coordinates at every pixel centre."""
+    layered: LayeredTowel, plane_in_camera: HomogeneousMatrix, intrinsics: CameraIntrinsics
+) -> tuple[IdealView, np.ndarray]:
+    """The ideal view of the towel alone, and the index of the piece seen at each pixel."""
     h, w = intrinsics.height_in_pixels, intrinsics.width_in_pixels
-    plane_in_camera = invert_pose(camera_in_base) @ layered.plane_in_base
     ex, ey, normal, origin = (plane_in_camera[:3, i] for i in range(4))
     depth = np.full((h, w), np.inf)
     owner = np.full((h, w), -1, dtype=np.int64)
@@ -270,14 +266,14 @@ def _trace(
         towel_ab[vv, uu] = piece.towel_ab(np.stack([px, py], axis=1))
         ray_norm = np.sqrt(rx[inside] ** 2 + ry[inside] ** 2 + 1.0)
         incidence[vv, uu] = np.abs(facing) / ray_norm
-    return _PixelHits(depth, owner, towel_ab, incidence)
+    surface = np.where(owner >= 0, Surface.TOWEL, Surface.NOTHING).astype(np.uint8)
+    return IdealView(depth, surface, towel_ab, incidence), owner
 
 
 def _plane_point(
-    layered: LayeredTowel, piece: Piece, xy: FloatArray, camera_in_base: HomogeneousMatrix
+    layered: LayeredTowel, piece: Piece, xy: FloatArray, plane_in_camera: HomogeneousMatrix
 ) -> FloatArray:
     """Points of a piece (plane coordinates) in the optical frame, bent as rendered."""
-    plane_in_camera = invert_pose(camera_in_base) @ layered.plane_in_base
     ex, ey, normal, origin = (plane_in_camera[:3, i] for i in range(4))
     flat = origin + normal * piece.rank * layered.gap_m + xy[:, :1] * ex + xy[:, 1:] * ey
     b0, b1, b2 = layered.bend
@@ -290,7 +286,7 @@ def _visible_edges(
     layered: LayeredTowel,
     owner: np.ndarray,
     occluder: np.ndarray,
-    camera_in_base: HomogeneousMatrix,
+    plane_in_camera: HomogeneousMatrix,
     intrinsics: CameraIntrinsics,
 ) -> list[EdgeTruth]:
     """Every stretch of piece boundary that no nearer piece and no gripper hides."""
@@ -308,12 +304,12 @@ def _visible_edges(
                 continue  # a fold line shared with a piece in front: it owns the edge
             seen.append((a, b))
             ends = intrinsics.project(
-                _plane_point(layered, piece, np.stack([a, b]), camera_in_base)
+                _plane_point(layered, piece, np.stack([a, b]), plane_in_camera)
             )
             count = max(2, int(np.linalg.norm(ends[1] - ends[0]) / EDGE_SAMPLE_PX) + 1)
             s = np.linspace(0.0, 1.0, count)
             xy = a + s[:, None] * (b - a)
-            pixels = intrinsics.project(_plane_point(layered, piece, xy, camera_in_base))
+            pixels = intrinsics.project(_plane_point(layered, piece, xy, plane_in_camera))
             col = np.clip(np.round(pixels[:, 0]).astype(int), 0, w - 1)
             row = np.clip(np.round(pixels[:, 1]).astype(int), 0, h - 1)
             inside = (
@@ -328,7 +324,7 @@ def _visible_edges(
             visible = inside & ~occluder[row, col]
             for side in (1.0, -1.0):
                 probe = intrinsics.project(
-                    _plane_point(layered, piece, xy + side * 0.004 * normal, camera_in_base)
+                    _plane_point(layered, piece, xy + side * 0.004 * normal, plane_in_camera)
                 )
                 pc = np.clip(np.round(probe[:, 0]).astype(int), 0, w - 1)
                 pr = np.clip(np.round(probe[:, 1]).astype(int), 0, h - 1)
@@ -338,7 +334,7 @@ def _visible_edges(
             for start, stop in _runs(visible):
                 if stop - start < 3:
                     continue
-                points = _plane_point(layered, piece, xy[[start, stop - 1]], camera_in_base)
+                points = _plane_point(layered, piece, xy[[start, stop - 1]], plane_in_camera)
                 edges.append(
                     EdgeTruth(
                         kind="fold" if piece.fold_edge[i] else "outline",
@@ -380,43 +376,37 @@ def layered_frame(cell: CellConfig, seed: int) -> SimulatedFrame:
     layered = random_layered_towel(cell, rng)
     camera = cell.camera
     camera_in_base = camera.pose_in_base.matrix
+    plane_in_camera = invert_pose(camera_in_base) @ layered.plane_in_base
     intrinsics = camera.camera_info.intrinsics
-    hits = _trace(layered, camera_in_base, intrinsics)
-    hold = cell.hold.tcp_in_base.matrix
-    gripper, background = static_views(cell)
-    depth = np.minimum(hits.depth_m, np.minimum(gripper.depth_m, background.depth_m))
-    towel_front = hits.depth_m <= depth
-    gripper_front = (gripper.depth_m <= depth) & ~towel_front
-    incidence = np.where(
-        towel_front,
-        hits.incidence_cos,
-        np.where(gripper_front, gripper.incidence_cos, background.incidence_cos),
-    )
-    towel_ab = np.where(towel_front[..., None], hits.towel_ab, np.nan)
-    owner = np.where(towel_front, hits.piece, -1)
-    edges = _visible_edges(layered, owner, gripper_front, camera_in_base, intrinsics)
+    towel, piece = _trace(layered, plane_in_camera, intrinsics)
+    view, which = composite([towel, held_gripper_view(cell), room_view(cell)])
+    owner = np.where(which == 0, piece, -1)
+    edges = _visible_edges(layered, owner, which == 1, plane_in_camera, intrinsics)
     frame = capture(
-        depth, incidence, intrinsics, camera_in_base, camera.sensor, rng, camera.frame_id, 0.0
+        view.depth_m,
+        view.incidence_cos,
+        intrinsics,
+        camera_in_base,
+        camera.sensor,
+        rng,
+        camera.frame_id,
+        0.0,
     )
     w, h = layered.towel.width_m, layered.towel.height_m
-    corner_ab = np.array([[0.0, 0.0], [w, 0.0], [0.0, h], [w, h]])
     corner_points = []
-    for ab in corner_ab:
-        piece = _piece_holding(layered, ab)
-        xy = _towel_to_plane(piece, ab)
-        corner_points.append(
-            transform_points(
-                camera_in_base, _plane_point(layered, piece, xy[None], camera_in_base)
-            )[0]
-        )
+    for ab in np.array([[0.0, 0.0], [w, 0.0], [0.0, h], [w, h]]):
+        holder = _piece_holding(layered, ab)
+        xy = _towel_to_plane(holder, ab)[None]
+        corner_points.append(_plane_point(layered, holder, xy, plane_in_camera)[0])
+    corners_in_base = transform_points(camera_in_base, np.array(corner_points))
     truth = FrameTruth(
         towel_size_m=(w, h),
         held_corner=Corner.U0_V0.name,
-        gripper_pixel=project_point(hold[:3, 3], camera_in_base, intrinsics),
-        corners=corner_truths(
-            np.array(corner_points), (w, h), towel_ab, camera_in_base, intrinsics
+        gripper_pixel=project_point(
+            cell.hold.tcp_in_base.matrix[:3, 3], camera_in_base, intrinsics
         ),
-        towel_ab=towel_ab.astype(np.float32),
+        corners=corner_truths(corners_in_base, (w, h), view.towel_ab, camera_in_base, intrinsics),
+        towel_ab=view.towel_ab.astype(np.float32),
         layers=tuple(
             LayerTruth(polygon_ab=p.towel_ab(p.polygon), rank=p.rank) for p in layered.pieces
         ),
@@ -427,26 +417,18 @@ def layered_frame(cell: CellConfig, seed: int) -> SimulatedFrame:
     return SimulatedFrame(frame=frame, truth=truth)
 
 
-_STATIC_VIEWS: dict[str, tuple[IdealView, IdealView]] = {}
+_GRIPPER_VIEWS: dict[str, IdealView] = {}
 
 
-def static_views(cell: CellConfig) -> tuple[IdealView, IdealView]:
-    """Ideal views of the closed holding gripper and of table and floor, rendered once per cell."""
-    key = cell.model_dump_json(include={"camera", "table", "hold", "arms"})
-    if key not in _STATIC_VIEWS:
-        camera_in_base = cell.camera.pose_in_base.matrix
-        intrinsics = cell.camera.camera_info.intrinsics
-        hold = cell.hold.tcp_in_base.matrix
-        gripper = gripper_mesh(cell.arms[cell.hold.arm].gripper, hold, 0.0)
-        camera_x = cell.camera.pose_in_base.xyz[0]
-        room = SceneMesh.merge(
-            [table_mesh(cell.table), floor_mesh((-2.0, camera_x - 0.3), (-2.5, 2.5))]
+def held_gripper_view(cell: CellConfig) -> IdealView:
+    """The closed holding gripper at the hold pose; layered towels never move it."""
+    key = cell.model_dump_json(include={"camera", "hold", "arms"})
+    if key not in _GRIPPER_VIEWS:
+        gripper = gripper_mesh(cell.arms[cell.hold.arm].gripper, cell.hold.tcp_in_base.matrix, 0.0)
+        _GRIPPER_VIEWS[key] = render_ideal(
+            gripper, cell.camera.pose_in_base.matrix, cell.camera.camera_info.intrinsics
         )
-        _STATIC_VIEWS[key] = (
-            render_ideal(gripper, camera_in_base, intrinsics),
-            render_ideal(room, camera_in_base, intrinsics),
-        )
-    return _STATIC_VIEWS[key]
+    return _GRIPPER_VIEWS[key]
 
 
 def _piece_holding(layered: LayeredTowel, ab: FloatArray) -> Piece:
@@ -466,7 +448,6 @@ def _towel_to_plane(piece: Piece, ab: FloatArray) -> FloatArray:
 
 
 def _distance_to_polygon(point: FloatArray, polygon: FloatArray) -> float:
-    _x, _y = polygon.T
     inside = True
     sign = np.sign(_signed_area(polygon)) or 1.0
     for i in range(len(polygon)):

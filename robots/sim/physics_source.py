@@ -2,24 +2,19 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 from unfold_towel.configs.cell import CellConfig
-from unfold_towel.frame import DepthFrame
 from unfold_towel.robots.sim.cloth import ClothWorld
-from unfold_towel.robots.sim.depth_camera import capture, render_ideal
+from unfold_towel.robots.sim.depth_camera import capture, composite, render_ideal, room_view
 from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_towel
-from unfold_towel.robots.sim.scene import SceneMesh, floor_mesh, gripper_mesh, table_mesh
+from unfold_towel.robots.sim.scene import SceneMesh, gripper_mesh
 from unfold_towel.robots.sim.towel import Corner, TowelSpec
-from unfold_towel.robots.sim.truth import FrameTruth, corner_truths, project_point
-
-
-@dataclass(frozen=True)
-class SimulatedFrame:
-    frame: DepthFrame
-    truth: FrameTruth
-    hanging: Hanging | None = None
+from unfold_towel.robots.sim.truth import (
+    FrameTruth,
+    SimulatedFrame,
+    corner_truths,
+    project_point,
+)
 
 
 def hanging_world(
@@ -44,11 +39,10 @@ def hanging_world(
     return world, hanging
 
 
-def scene_of(world: ClothWorld, cell: CellConfig, held: Corner) -> SceneMesh:
+def moving_scene(world: ClothWorld, cell: CellConfig, held: Corner) -> SceneMesh:
+    """The towel and the grippers: what changes from frame to frame."""
     towel_ab = world.towel.towel_coordinates(world.grid_uv, held)
-    parts = [SceneMesh.towel(world.vertices(), world.faces, towel_ab), table_mesh(cell.table)]
-    camera_x = cell.camera.pose_in_base.xyz[0]
-    parts.append(floor_mesh((-2.0, camera_x - 0.3), (-2.5, 2.5)))
+    parts = [SceneMesh.towel(world.vertices(), world.faces, towel_ab)]
     for name, arm in cell.arms.items():
         config = arm.gripper
         opening = 0.0 if len(world.pinched(name)) else config.max_opening_m
@@ -63,7 +57,8 @@ def observe(
     camera = cell.camera
     camera_in_base = camera.pose_in_base.matrix
     intrinsics = camera.camera_info.intrinsics
-    view = render_ideal(scene_of(world, cell, held), camera_in_base, intrinsics)
+    moving = render_ideal(moving_scene(world, cell, held), camera_in_base, intrinsics)
+    view, _ = composite([moving, room_view(cell)])
     frame = capture(
         view.depth_m,
         view.incidence_cos,

@@ -15,9 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from unfold_towel.geometry import CameraIntrinsics, FloatArray
-
-IntArray = npt.NDArray[np.int64]
+from unfold_towel.geometry import CameraIntrinsics, FloatArray, IntArray
 
 NEAR_PLANE_M = 0.05
 """Triangles with a vertex closer than this are dropped, not clipped: scenes keep

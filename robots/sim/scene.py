@@ -13,10 +13,14 @@ from enum import IntEnum
 import numpy as np
 import numpy.typing as npt
 from unfold_towel.arms.cell_urdf import gripper_boxes
-from unfold_towel.configs.cell import GripperConfig, TableConfig
-from unfold_towel.geometry import FloatArray, HomogeneousMatrix, invert_pose, transform_points
-
-IntArray = npt.NDArray[np.int64]
+from unfold_towel.configs.cell import CellConfig, GripperConfig, TableConfig
+from unfold_towel.geometry import (
+    FloatArray,
+    HomogeneousMatrix,
+    IntArray,
+    invert_pose,
+    transform_points,
+)
 
 FLOOR_TILE_M = 0.25
 
@@ -110,3 +114,11 @@ def floor_mesh(x_range_m: tuple[float, float], y_range_m: tuple[float, float]) -
     c, d = index[1:, 1:].ravel(), index[:-1, 1:].ravel()
     faces = np.concatenate([np.stack([a, b, c], 1), np.stack([a, c, d], 1)])
     return SceneMesh.of(points, faces, Surface.FLOOR)
+
+
+def room_mesh(cell: CellConfig) -> SceneMesh:
+    """What stands still in front of the camera: the table and the floor up to below it."""
+    camera_x = cell.camera.pose_in_base.xyz[0]
+    return SceneMesh.merge(
+        [table_mesh(cell.table), floor_mesh((-2.0, camera_x - 0.3), (-2.5, 2.5))]
+    )

@@ -4,7 +4,8 @@ from __future__ import annotations
 
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.layered import layered_frame
-from unfold_towel.robots.sim.physics_source import SimulatedFrame, physics_frame
+from unfold_towel.robots.sim.physics_source import physics_frame
+from unfold_towel.robots.sim.truth import SimulatedFrame
 
 SOURCES = ("physics", "layered")
 

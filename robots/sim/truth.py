@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
 
 import numpy as np
 from unfold_towel.geometry import (
@@ -12,6 +13,10 @@ from unfold_towel.geometry import (
     invert_pose,
     transform_points,
 )
+
+if TYPE_CHECKING:
+    from unfold_towel.frame import DepthFrame
+    from unfold_towel.robots.sim.hanging import Hanging
 
 CORNER_NAMES = ("held", "neighbour_a", "neighbour_b", "opposite")
 """In towel coordinates: (0, 0), (width, 0), (0, height), (width, height)."""
@@ -70,6 +75,15 @@ class FrameTruth:
     def towel_mask(self) -> np.ndarray:
         mask: np.ndarray = np.isfinite(self.towel_ab[..., 0])
         return mask
+
+
+@dataclass(frozen=True)
+class SimulatedFrame:
+    """A sensor frame, what was really there, and (for physics) how the towel came to hang."""
+
+    frame: DepthFrame
+    truth: FrameTruth
+    hanging: Hanging | None = None
 
 
 def corner_truths(

@@ -77,9 +77,7 @@ def _area(polygon: np.ndarray) -> float:
 
 
 def test_physics_frame_is_reproducible_and_consistent(config: CellConfig) -> None:
-    from unfold_towel.robots.sim import physics_source
-
-    a = physics_source.physics_frame(config, 5, spacing_m=0.05)
+    a = physics_frame(config, 5, spacing_m=0.05)
     b = physics_frame(config, 5, spacing_m=0.05)
     np.testing.assert_array_equal(a.frame.depth_m, b.frame.depth_m)
     truth = a.truth
