@@ -8,13 +8,12 @@ as OpenNI drivers publish it.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
 from unfold_towel.configs.cell import CellConfig, DepthSensorConfig
-from unfold_towel.frame import DepthFrame, DepthImage
+from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import (
     CameraIntrinsics,
     FloatArray,
@@ -34,7 +33,7 @@ class IdealView:
     depth_m: npt.NDArray[np.float64]
     """Depth along the optical axis, inf where nothing is seen."""
     surface: npt.NDArray[np.uint8]
-    towel_ab: FloatArray
+    towel_ab: npt.NDArray[np.float32]
     """(h, w, 2) towel coordinates of the visible towel point, NaN elsewhere."""
     incidence_cos: FloatArray
     """|cos| of the angle between ray and surface normal, 0 where nothing is seen."""
@@ -48,7 +47,7 @@ def render_ideal(
     hit = raster.hit
     surface = np.zeros(raster.face.shape, dtype=np.uint8)
     surface[hit] = scene.surface[raster.face[hit]]
-    towel_ab = raster.interpolate(scene.faces, scene.towel_ab)
+    towel_ab = raster.interpolate(scene.faces, scene.towel_ab).astype(np.float32)
     towel_ab[surface != Surface.TOWEL] = np.nan
 
     normals = face_normals(points, scene.faces)
@@ -67,21 +66,21 @@ def render_ideal(
     return IdealView(raster.depth_m, surface, towel_ab, incidence)
 
 
-def composite(views: Sequence[IdealView]) -> tuple[IdealView, npt.NDArray[np.int64]]:
-    """The nearest of several views at every pixel, and which view that was (-1: none)."""
-    depth = np.stack([v.depth_m for v in views])
-    nearest = np.argmin(depth, axis=0)
-    picked = np.take_along_axis(depth, nearest[None], axis=0)[0]
-    seen = np.isfinite(picked)
-    which = np.where(seen, nearest, -1)
-    rows, cols = np.indices(picked.shape)
-    view = IdealView(
-        depth_m=picked,
-        surface=np.stack([v.surface for v in views])[nearest, rows, cols],
-        towel_ab=np.stack([v.towel_ab for v in views])[nearest, rows, cols],
-        incidence_cos=np.stack([v.incidence_cos for v in views])[nearest, rows, cols],
-    )
-    return view, which
+def composite(background: IdealView, *views: IdealView) -> IdealView:
+    """The nearest surface at every pixel. Later views should be the sparse ones: only
+    their nearer pixels are copied over the background.
+    """
+    depth = background.depth_m.copy()
+    surface = background.surface.copy()
+    towel_ab = background.towel_ab.copy()
+    incidence = background.incidence_cos.copy()
+    for view in views:
+        nearer = np.nonzero(view.depth_m < depth)
+        depth[nearer] = view.depth_m[nearer]
+        surface[nearer] = view.surface[nearer]
+        towel_ab[nearer] = view.towel_ab[nearer]
+        incidence[nearer] = view.incidence_cos[nearer]
+    return IdealView(depth, surface, towel_ab, incidence)
 
 
 _ROOM_VIEWS: dict[str, IdealView] = {}
@@ -109,15 +108,9 @@ def capture(
 ) -> DepthFrame:
     noisy = apply_sensor_model(view_depth_m, incidence_cos, intrinsics, sensor, rng)
     return DepthFrame(
-        depth_m=millimetre_depth(noisy),
+        depth_m=noisy,
         intrinsics=intrinsics,
         camera_in_base=camera_in_base,
         frame_id=frame_id,
         stamp_s=stamp_s,
     )
-
-
-def millimetre_depth(depth_m: npt.NDArray[np.floating]) -> DepthImage:
-    """Round to whole millimetres as the device does; exactly representable on disk as uint16."""
-    millimetres = np.round(np.asarray(depth_m, dtype=np.float64) * 1000.0)
-    return (millimetres / 1000.0).astype(np.float32)

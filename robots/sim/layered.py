@@ -224,15 +224,24 @@ def _signed_area(polygon: FloatArray) -> float:
 
 
 def _trace(
-    layered: LayeredTowel, plane_in_camera: HomogeneousMatrix, intrinsics: CameraIntrinsics
+    layered: LayeredTowel,
+    plane_in_camera: HomogeneousMatrix,
+    intrinsics: CameraIntrinsics,
+    background: IdealView,
 ) -> tuple[IdealView, np.ndarray]:
-    """The ideal view of the towel alone, and the index of the piece seen at each pixel."""
+    """The towel in front of ``background``, and the index of the piece seen at each pixel.
+
+    Pieces are traced front to back, each only where no nearer piece was found,
+    straight into copies of the background: towels cover a small part of the
+    image, so this is cheaper than rendering them apart and compositing.
+    """
     h, w = intrinsics.height_in_pixels, intrinsics.width_in_pixels
     ex, ey, normal, origin = (plane_in_camera[:3, i] for i in range(4))
-    depth = np.full((h, w), np.inf)
+    depth = background.depth_m.copy()
+    surface = background.surface.copy()
+    towel_ab = background.towel_ab.copy()
+    incidence = background.incidence_cos.copy()
     owner = np.full((h, w), -1, dtype=np.int64)
-    towel_ab = np.full((h, w, 2), np.nan)
-    incidence = np.zeros((h, w))
     order = sorted(range(len(layered.pieces)), key=lambda i: -layered.pieces[i].rank)
     b0, b1, b2 = layered.bend
     for index in order:
@@ -245,28 +254,31 @@ def _trace(
         v1 = min(int(np.ceil(uv[:, 1].max())) + 1, h - 1)
         if u1 < u0 or v1 < v0:
             continue
-        vv, uu = np.mgrid[v0 : v1 + 1, u0 : u1 + 1]
-        free = owner[v0 : v1 + 1, u0 : u1 + 1] < 0
-        uu, vv = uu[free], vv[free]
-        rx = (uu - intrinsics.cx_in_pixels) / intrinsics.fx_in_pixels
-        ry = (vv - intrinsics.cy_in_pixels) / intrinsics.fy_in_pixels
+        # Rays of the box's pixels, as a column and a row broadcast against each other.
+        rx = ((np.arange(u0, u1 + 1) - intrinsics.cx_in_pixels) / intrinsics.fx_in_pixels)[None]
+        ry = ((np.arange(v0, v1 + 1) - intrinsics.cy_in_pixels) / intrinsics.fy_in_pixels)[:, None]
         facing = rx * normal[0] + ry * normal[1] + normal[2]
         t = (o @ normal) / facing
         px = t * (rx * ex[0] + ry * ex[1] + ex[2]) - o @ ex
         py = t * (rx * ey[0] + ry * ey[1] + ey[2]) - o @ ey
-        inside = t > 0
+        inside = (t > 0) & (owner[v0 : v1 + 1, u0 : u1 + 1] < 0)
         poly = piece.polygon
         edges = np.roll(poly, -1, axis=0) - poly
         for (ax, ay), (dx, dy) in zip(poly, edges, strict=True):
             inside &= dx * (py - ay) - dy * (px - ax) >= 0.0
-        uu, vv, t, px, py = uu[inside], vv[inside], t[inside], px[inside], py[inside]
-        facing = facing[inside]
-        depth[vv, uu] = t + b0 * px**2 + b1 * np.sin(b2 * py)
+        local_v, local_u = np.nonzero(inside)
+        vv, uu = local_v + v0, local_u + u0
+        t, px, py = t[local_v, local_u], px[local_v, local_u], py[local_v, local_u]
+        bent = t + b0 * px**2 + b1 * np.sin(b2 * py)
+        front = bent < depth[vv, uu]  # the gripper may stand in front
+        vv, uu, px, py = vv[front], uu[front], px[front], py[front]
+        local_v, local_u = local_v[front], local_u[front]
+        depth[vv, uu] = bent[front]
         owner[vv, uu] = index
+        surface[vv, uu] = Surface.TOWEL
         towel_ab[vv, uu] = piece.towel_ab(np.stack([px, py], axis=1))
-        ray_norm = np.sqrt(rx[inside] ** 2 + ry[inside] ** 2 + 1.0)
-        incidence[vv, uu] = np.abs(facing) / ray_norm
-    surface = np.where(owner >= 0, Surface.TOWEL, Surface.NOTHING).astype(np.uint8)
+        ray_norm = np.sqrt(rx[0, local_u] ** 2 + ry[local_v, 0] ** 2 + 1.0)
+        incidence[vv, uu] = np.abs(facing[local_v, local_u]) / ray_norm
     return IdealView(depth, surface, towel_ab, incidence), owner
 
 
@@ -378,10 +390,9 @@ def layered_frame(cell: CellConfig, seed: int) -> SimulatedFrame:
     camera_in_base = camera.pose_in_base.matrix
     plane_in_camera = invert_pose(camera_in_base) @ layered.plane_in_base
     intrinsics = camera.camera_info.intrinsics
-    towel, piece = _trace(layered, plane_in_camera, intrinsics)
-    view, which = composite([towel, held_gripper_view(cell), room_view(cell)])
-    owner = np.where(which == 0, piece, -1)
-    edges = _visible_edges(layered, owner, which == 1, plane_in_camera, intrinsics)
+    view, owner = _trace(layered, plane_in_camera, intrinsics, static_view(cell))
+    gripper = view.surface == Surface.GRIPPER
+    edges = _visible_edges(layered, owner, gripper, plane_in_camera, intrinsics)
     frame = capture(
         view.depth_m,
         view.incidence_cos,
@@ -417,18 +428,22 @@ def layered_frame(cell: CellConfig, seed: int) -> SimulatedFrame:
     return SimulatedFrame(frame=frame, truth=truth)
 
 
-_GRIPPER_VIEWS: dict[str, IdealView] = {}
+_STATIC_VIEWS: dict[str, IdealView] = {}
 
 
-def held_gripper_view(cell: CellConfig) -> IdealView:
-    """The closed holding gripper at the hold pose; layered towels never move it."""
-    key = cell.model_dump_json(include={"camera", "hold", "arms"})
-    if key not in _GRIPPER_VIEWS:
+def static_view(cell: CellConfig) -> IdealView:
+    """The room with the closed holding gripper at the hold pose: nothing in it moves
+    for a layered towel, so it is rendered once per cell.
+    """
+    key = cell.model_dump_json(include={"camera", "table", "hold", "arms"})
+    if key not in _STATIC_VIEWS:
         gripper = gripper_mesh(cell.arms[cell.hold.arm].gripper, cell.hold.tcp_in_base.matrix, 0.0)
-        _GRIPPER_VIEWS[key] = render_ideal(
-            gripper, cell.camera.pose_in_base.matrix, cell.camera.camera_info.intrinsics
+        camera = cell.camera
+        gripper_view = render_ideal(
+            gripper, camera.pose_in_base.matrix, camera.camera_info.intrinsics
         )
-    return _GRIPPER_VIEWS[key]
+        _STATIC_VIEWS[key] = composite(room_view(cell), gripper_view)
+    return _STATIC_VIEWS[key]
 
 
 def _piece_holding(layered: LayeredTowel, ab: FloatArray) -> Piece:
@@ -469,11 +484,13 @@ def _point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> floa
 
 
 def _same_segment(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> bool:
+    """Whether two segments coincide (either direction), to a micrometre."""
     tol = 1e-6
-    return bool(
-        (np.allclose(a, c, atol=tol) and np.allclose(b, d, atol=tol))
-        or (np.allclose(a, d, atol=tol) and np.allclose(b, c, atol=tol))
-    )
+
+    def close(p: FloatArray, q: FloatArray) -> bool:
+        return bool(abs(p[0] - q[0]) <= tol and abs(p[1] - q[1]) <= tol)
+
+    return (close(a, c) and close(b, d)) or (close(a, d) and close(b, c))
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:

@@ -58,7 +58,7 @@ def observe(
     camera_in_base = camera.pose_in_base.matrix
     intrinsics = camera.camera_info.intrinsics
     moving = render_ideal(moving_scene(world, cell, held), camera_in_base, intrinsics)
-    view, _ = composite([moving, room_view(cell)])
+    view = composite(room_view(cell), moving)
     frame = capture(
         view.depth_m,
         view.incidence_cos,

@@ -20,8 +20,17 @@ from unfold_towel.geometry import CameraIntrinsics
 BoolImage = npt.NDArray[np.bool_]
 
 
+UNSEEN_M = np.float32(1e6)
+"""Depth standing in for "nothing seen": far enough to shadow nothing and to jump from anything."""
+
+
+def _filled(depth_m: npt.NDArray[np.floating]) -> tuple[npt.NDArray[np.float32], BoolImage]:
+    seen = np.isfinite(depth_m) & (depth_m > 0)
+    return np.where(seen, depth_m, UNSEEN_M).astype(np.float32), seen
+
+
 def projector_shadow(
-    depth_m: npt.NDArray[np.float64], intrinsics: CameraIntrinsics, baseline_m: float
+    depth_m: npt.NDArray[np.floating], intrinsics: CameraIntrinsics, baseline_m: float
 ) -> BoolImage:
     """Pixels the projector (``baseline_m`` along the optical x axis) cannot light.
 
@@ -30,11 +39,15 @@ def projector_shadow(
     projector, lands on the same or an earlier projector column: that point has
     larger disparity, so it is nearer and stands in the projector's ray.
     """
-    seen = np.isfinite(depth_m) & (depth_m > 0)
+    return _shadow(*_filled(depth_m), intrinsics, baseline_m)
+
+
+def _shadow(
+    z: npt.NDArray[np.float32], seen: BoolImage, intrinsics: CameraIntrinsics, baseline_m: float
+) -> BoolImage:
     focal_baseline = np.float32(intrinsics.fx_in_pixels * baseline_m)
-    disparity = np.where(seen, focal_baseline / np.where(seen, depth_m, 1.0).astype(np.float32), 0)
-    columns = np.arange(depth_m.shape[1], dtype=np.float32)
-    projector_column = np.where(seen, columns[None, :] - disparity, np.float32(np.inf))
+    columns = np.arange(z.shape[1], dtype=np.float32)
+    projector_column = columns[None, :] - focal_baseline / z
     from_projector_side = np.minimum.accumulate(projector_column[:, ::-1], axis=1)[:, ::-1]
     nearest_beyond = np.full_like(projector_column, np.inf)
     nearest_beyond[:, :-1] = from_projector_side[:, 1:]
@@ -42,10 +55,12 @@ def projector_shadow(
     return seen & (nearest_beyond < projector_column - 0.5)
 
 
-def depth_discontinuities(depth_m: npt.NDArray[np.float64], jump_m: float) -> BoolImage:
+def depth_discontinuities(depth_m: npt.NDArray[np.floating], jump_m: float) -> BoolImage:
     """Seen pixels with a 4-neighbour more than ``jump_m`` nearer or farther, or unseen."""
-    seen = np.isfinite(depth_m) & (depth_m > 0)
-    z = np.where(seen, depth_m, 1e6).astype(np.float32)
+    return _discontinuities(*_filled(depth_m), jump_m)
+
+
+def _discontinuities(z: npt.NDArray[np.float32], seen: BoolImage, jump_m: float) -> BoolImage:
     edge = np.zeros(z.shape, dtype=bool)
     rows = np.abs(z[1:] - z[:-1]) > jump_m
     cols = np.abs(z[:, 1:] - z[:, :-1]) > jump_m
@@ -63,40 +78,44 @@ def apply_sensor_model(
     sensor: DepthSensorConfig,
     rng: np.random.Generator,
 ) -> DepthImage:
-    """Noisy sensor depth (float32 metres, 0 = invalid) from exact depth (inf = nothing).
+    """Noisy sensor depth (float32 whole millimetres in metres, 0 = invalid) from exact
+    depth (inf = nothing).
 
     ``incidence_cos`` is |cos| of the angle between each pixel's ray and the
     surface normal there.
     """
-    focal_baseline = intrinsics.fx_in_pixels * sensor.baseline_m
-    seen = np.isfinite(depth_m) & (depth_m > 0)
-    rows, cols = np.nonzero(seen)
-    z = depth_m[rows, cols]
+    # Work on the seen pixels only, in float32: this runs for every simulated frame.
+    focal_baseline = np.float32(intrinsics.fx_in_pixels * sensor.baseline_m)
+    filled, seen = _filled(depth_m)
+    blocked = _shadow(filled, seen, intrinsics, sensor.baseline_m)
+    blocked |= incidence_cos < np.cos(np.radians(sensor.max_incidence_deg))
+    flat = np.flatnonzero(seen & ~blocked)
+    z = filled.ravel()[flat]
 
     # Discontinuity pixels are dropped or, some of them, returned as a mixture
     # of the pixel and its most different 4-neighbour (a flying pixel).
-    edges = depth_discontinuities(depth_m, sensor.edge_jump_m)[rows, cols]
-    roll = rng.random(len(z))
+    edges = _discontinuities(filled, seen, sensor.edge_jump_m).ravel()[flat]
+    roll = rng.random(len(z), dtype=np.float32)
     dropped = edges & (roll < sensor.edge_dropout_probability)
-    flying = (
-        edges & ~dropped & (roll < sensor.edge_dropout_probability + sensor.edge_flying_probability)
-    )
+    flying = edges & ~dropped
+    flying &= roll < sensor.edge_dropout_probability + sensor.edge_flying_probability
     if flying.any():
-        z = z.copy()
-        z[flying] = _mixed_depth(depth_m, rows[flying], cols[flying], rng)
+        rows, cols = np.divmod(flat[flying], depth_m.shape[1])
+        z[flying] = _mixed_depth(depth_m, rows, cols, rng)
 
-    disparity = focal_baseline / z + rng.normal(0.0, sensor.disparity_noise_px, size=len(z))
-    step = 1.0 / sensor.subpixel_steps
-    disparity = np.round(disparity / step) * step
-    valid = disparity > 0
-    measured = focal_baseline / np.where(valid, disparity, 1.0)
+    noise = rng.standard_normal(len(z), dtype=np.float32)
+    disparity = focal_baseline / z + np.float32(sensor.disparity_noise_px) * noise
+    steps = np.float32(sensor.subpixel_steps)
+    disparity = np.round(disparity * steps) / steps
+    valid = (disparity > 0) & ~dropped
+    measured = focal_baseline / np.where(valid, disparity, np.float32(1.0))
     valid &= (measured >= sensor.min_range_m) & (measured <= sensor.max_range_m)
-    valid &= incidence_cos[rows, cols] >= np.cos(np.radians(sensor.max_incidence_deg))
-    valid &= ~projector_shadow(depth_m, intrinsics, sensor.baseline_m)[rows, cols]
-    valid &= ~dropped
-    out = np.zeros(depth_m.shape, dtype=np.float32)
-    out[rows[valid], cols[valid]] = measured[valid]
-    return out
+    # Delivered in whole millimetres, as OpenNI drivers publish depth; rounded in
+    # float64 so that the value is exactly what a 16-bit millimetre PNG reads back as.
+    millimetres = np.round(measured[valid].astype(np.float64) * 1000.0)
+    out = np.zeros(depth_m.size, dtype=np.float32)
+    out[flat[valid]] = (millimetres / 1000.0).astype(np.float32)
+    return out.reshape(depth_m.shape)
 
 
 def _mixed_depth(

@@ -53,11 +53,15 @@ def test_disparity_noise_and_quantisation_match_the_parameters(z: float) -> None
     fb = K.fx_in_pixels * sensor.baseline_m
     disparity = fb / measured[valid].astype(np.float64)
     steps = disparity * sensor.subpixel_steps
-    np.testing.assert_allclose(steps, np.round(steps), atol=2e-3)  # float32 depth rounding
+    # Whole disparity steps, up to the millimetre rounding of the delivered depth.
+    half_mm_in_steps = fb / z**2 * 0.0005 * sensor.subpixel_steps
+    np.testing.assert_allclose(steps, np.round(steps), atol=1.05 * half_mm_in_steps)
+    np.testing.assert_array_equal(np.round(measured * 1000) / 1000, measured)
     error = disparity - fb / z
     step = 1 / sensor.subpixel_steps
     expected = np.sqrt(sensor.disparity_noise_px**2 + step**2 / 12)
-    assert abs(error.mean()) < 0.01
+    # Unbiased but for the millimetre rounding, which maps each disparity step to one value.
+    assert abs(error.mean()) < 0.01 + fb / z**2 * 0.0005
     assert error.std() == pytest.approx(expected, rel=0.1)
 
 
