@@ -13,11 +13,13 @@ import numpy as np
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.hanging import HangStyle
 from unfold_towel.robots.sim.layered import layered_frame
-from unfold_towel.robots.sim.physics_source import hanging_world
+from unfold_towel.robots.sim.physics_source import hanging_world, observe
 from unfold_towel.robots.sim.towel import TowelSpec
 
 SPACINGS_M = (0.05, 0.04, 0.03, 0.025)
+SEEDS_PER_SPACING = 3
 OPPOSITE_WITHIN_M = 0.03
+RENDER_REPEATS = 20
 
 
 @dataclass(frozen=True)
@@ -25,6 +27,9 @@ class SimBench:
     median_settle_s: float
     settle_s_by_vertices: dict[int, float]
     layered_fps: float
+    physics_render_fps: float
+    """Baseline for layered_fps: the general mesh path (rasterise a settled physics
+    towel and grippers, apply the same sensor model), same camera, same run."""
     lowest_is_opposite_rate: float
     physics_configurations: int
     clean_hangs: int
@@ -33,25 +38,34 @@ class SimBench:
 
 def run_sim_bench(cell: CellConfig, count: int, seed: int) -> SimBench:
     rng = np.random.default_rng(seed)
-    seeds = rng.integers(0, 2**31, size=3 * count + len(SPACINGS_M))
+    spacing_runs = SEEDS_PER_SPACING * len(SPACINGS_M)
+    seeds = [int(s) for s in rng.integers(0, 2**31, size=2 * count + spacing_runs)]
 
     settle = []
     for s in seeds[:count]:
-        _, hanging = hanging_world(cell, np.random.default_rng(int(s)))
+        _, hanging = hanging_world(cell, np.random.default_rng(s))
         settle.append(hanging.wall_s)
 
+    # The acceptance towel, 0.5 x 0.8 m, at each spacing: median of a few random hangs.
     by_vertices: dict[int, float] = {}
-    for s, spacing in zip(seeds[count : count + len(SPACINGS_M)], SPACINGS_M, strict=True):
-        towel = TowelSpec(0.5, 0.8, spacing_m=spacing)
-        world, hanging = hanging_world(
-            cell, np.random.default_rng(int(s)), towel, HangStyle.PINCHED_FOLD
-        )
-        by_vertices[world.vertex_count] = round(hanging.wall_s, 3)
+    for k, spacing in enumerate(SPACINGS_M):
+        times = []
+        for s in seeds[count + k * SEEDS_PER_SPACING : count + (k + 1) * SEEDS_PER_SPACING]:
+            towel = TowelSpec(0.5, 0.8, spacing_m=spacing)
+            world, hanging = hanging_world(cell, np.random.default_rng(s), towel)
+            times.append(hanging.wall_s)
+        by_vertices[world.vertex_count] = round(statistics.median(times), 3)
+
+    render_rng = np.random.default_rng(seed)
+    start = time.perf_counter()
+    for _ in range(RENDER_REPEATS):
+        observe(world, cell, hanging.held, render_rng)
+    render_fps = RENDER_REPEATS / (time.perf_counter() - start)
 
     opposite = 0
-    clean_seeds = seeds[count + len(SPACINGS_M) : 2 * count + len(SPACINGS_M)]
+    clean_seeds = seeds[count + spacing_runs :]
     for s in clean_seeds:
-        world, hanging = hanging_world(cell, np.random.default_rng(int(s)), style=HangStyle.CLEAN)
+        world, hanging = hanging_world(cell, np.random.default_rng(s), style=HangStyle.CLEAN)
         towel = world.towel
         ab = towel.towel_coordinates(world.grid_uv, hanging.held)
         lowest = ab[int(np.argmin(world.vertices()[:, 2]))]
@@ -59,15 +73,16 @@ def run_sim_bench(cell: CellConfig, count: int, seed: int) -> SimBench:
         opposite += int(np.linalg.norm(lowest - far) <= OPPOSITE_WITHIN_M)
 
     frames = 10 * count
-    layered_frame(cell, int(seeds[-1]))  # first call renders the static background
+    layered_frame(cell, seed)  # the first call renders the static view
     start = time.perf_counter()
     for k in range(frames):
-        layered_frame(cell, int(seed) * 100_000 + k)
+        layered_frame(cell, seed * 100_000 + k)
     fps = frames / (time.perf_counter() - start)
     return SimBench(
         median_settle_s=round(statistics.median(settle), 3),
         settle_s_by_vertices=by_vertices,
         layered_fps=round(fps, 1),
+        physics_render_fps=round(render_fps, 1),
         lowest_is_opposite_rate=round(opposite / len(clean_seeds), 3),
         physics_configurations=count,
         clean_hangs=len(clean_seeds),

@@ -21,12 +21,15 @@ import numpy.typing as npt
 from unfold_towel.geometry import FloatArray, HomogeneousMatrix, invert_pose, transform_points
 from unfold_towel.robots.sim.towel import TowelSpec
 
-TIMESTEP_S = 0.005
+TIMESTEP_S = 0.004
+"""Explicit bending at a held corner flutters at 5 ms; 4 ms is stable and still cheap."""
 GRIPPER_SOLREF = (0.005, 1.0)
 GRIPPER_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
 SETTLE_DRAG_TIME_S = 0.3
 """Time constant of the still-air drag applied to each vertex; it damps the
 pendulum swing of a hanging towel without changing where it comes to rest."""
+FINGER_ZONE_PINCH_RADII = 3.0
+"""Cloth this many pinch radii from a closing gripper's TCP counts as in its fingers."""
 SQUEEZE = 0.1
 """Fraction of its distance from the finger plane a pinched vertex keeps."""
 
@@ -127,7 +130,23 @@ class ClothWorld:
         mujoco.mj_forward(self.model, self.data)
 
     def kinetic_energy_j_per_kg(self) -> float:
-        return float(0.5 * np.mean(np.sum(self.data.qvel.reshape(-1, 3) ** 2, axis=1)))
+        """Specific kinetic energy of the cloth outside the closed grippers' finger zones.
+
+        Cloth squeezed between fingers bends sharply, and there the explicit
+        bending forces chatter at a few centimetres per second without moving
+        the towel; the camera cannot see it under the fingers either.
+        """
+        speed_sq = np.sum(self.data.qvel.reshape(-1, 3) ** 2, axis=1)
+        free = np.ones(len(speed_sq), dtype=bool)
+        points = self.vertices()
+        for name in self.gripper_names:
+            if len(self.pinched(name)):
+                tcp = self.data.mocap_pos[self._mocap[name]]
+                free &= (
+                    np.linalg.norm(points - tcp, axis=1)
+                    > FINGER_ZONE_PINCH_RADII * self.pinch_radius_m
+                )
+        return float(0.5 * np.mean(speed_sq[free])) if free.any() else 0.0
 
     def gripper_pose(self, name: str) -> HomogeneousMatrix:
         mocap = self._mocap[name]

@@ -16,10 +16,12 @@ from enum import Enum
 
 import numpy as np
 from unfold_towel.geometry import FloatArray, HomogeneousMatrix, invert_pose, transform_points
-from unfold_towel.robots.sim.cloth import ClothWorld
+from unfold_towel.robots.sim.cloth import SQUEEZE, ClothWorld
 from unfold_towel.robots.sim.towel import Corner
 
 PINCH_RAMP_S = 0.8
+PINCHED_LAYER_OFFSET_M = 0.008
+"""Between two pinched layers: more than twice the flex contact radius (3 mm)."""
 
 
 class HangStyle(Enum):
@@ -128,9 +130,12 @@ def _pinch_into(
     base_in_tcp = invert_pose(tcp_in_base)
     start = transform_points(base_in_tcp, world.vertices()[index])
     centre = start.mean(axis=0)
-    goal = start - centre + np.array([0.0, 0.0, 0.01])
-    goal[:, 1] *= 0.1  # squeezed between the fingers (closing axis y)
     detour = base_in_tcp[:3, :3] @ push * 0.15
+    goal = start - centre + np.array([0.0, 0.0, 0.01])
+    # Squeezed between the fingers (closing axis y), beside the corner already held
+    # on the side it came from: two cloth layers, not one patch through the other.
+    side = 1.0 if detour[1] >= 0 else -1.0
+    goal[:, 1] = SQUEEZE * goal[:, 1] + side * PINCHED_LAYER_OFFSET_M
     steps = 20
     sim0, wall0 = world.time_s, time.perf_counter()
     control = 0.5 * (start + goal) + detour

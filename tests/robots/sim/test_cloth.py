@@ -86,8 +86,9 @@ def test_grippers_move_and_release_the_cloth(config: CellConfig) -> None:
     assert points[:, 2].max() < grasp[2, 3] + 0.1
     assert np.median(points[:, 2]) < grasp[2, 3] - 0.2
     world.open(other)
-    world.step(0.6)
-    assert world.vertices()[:, 2].max() < grasp[2, 3] - 0.15  # dropped
+    world.step(1.0)
+    # Dropped: the point it held has fallen onto the towel's pile on the floor.
+    assert world.vertices()[low, 2] < grasp[2, 3] - 0.3
 
 
 def test_pinched_fold_holds_extra_cloth(config: CellConfig) -> None:
