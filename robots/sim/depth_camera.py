@@ -16,7 +16,6 @@ from unfold_towel.configs.cell import CellConfig, DepthSensorConfig
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import (
     CameraIntrinsics,
-    FloatArray,
     HomogeneousMatrix,
     invert_pose,
     transform_points,
@@ -30,12 +29,12 @@ from unfold_towel.robots.sim.sensor_noise import apply_sensor_model
 class IdealView:
     """What a perfect camera sees; pixel (u, v) at ``[v, u]``."""
 
-    depth_m: npt.NDArray[np.float64]
+    depth_m: npt.NDArray[np.float32]
     """Depth along the optical axis, inf where nothing is seen."""
     surface: npt.NDArray[np.uint8]
     towel_ab: npt.NDArray[np.float32]
     """(h, w, 2) towel coordinates of the visible towel point, NaN elsewhere."""
-    incidence_cos: FloatArray
+    incidence_cos: npt.NDArray[np.float32]
     """|cos| of the angle between ray and surface normal, 0 where nothing is seen."""
 
 
@@ -61,9 +60,9 @@ def render_ideal(
         axis=1,
     )
     rays /= np.linalg.norm(rays, axis=1, keepdims=True)
-    incidence = np.zeros(raster.face.shape)
+    incidence = np.zeros(raster.face.shape, dtype=np.float32)
     incidence[hit] = np.abs(np.sum(rays * normals[raster.face[hit]], axis=1))
-    return IdealView(raster.depth_m, surface, towel_ab, incidence)
+    return IdealView(raster.depth_m.astype(np.float32), surface, towel_ab, incidence)
 
 
 def composite(background: IdealView, *views: IdealView) -> IdealView:
@@ -97,8 +96,8 @@ def room_view(cell: CellConfig) -> IdealView:
 
 
 def capture(
-    view_depth_m: npt.NDArray[np.float64],
-    incidence_cos: FloatArray,
+    view_depth_m: npt.NDArray[np.floating],
+    incidence_cos: npt.NDArray[np.floating],
     intrinsics: CameraIntrinsics,
     camera_in_base: HomogeneousMatrix,
     sensor: DepthSensorConfig,

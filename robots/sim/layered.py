@@ -236,18 +236,22 @@ def _trace(
     image, so this is cheaper than rendering them apart and compositing.
     """
     h, w = intrinsics.height_in_pixels, intrinsics.width_in_pixels
-    ex, ey, normal, origin = (plane_in_camera[:3, i] for i in range(4))
+    # float32 throughout: micrometres at these distances, half the memory traffic.
+    ex, ey, normal, origin = (plane_in_camera[:3, i].astype(np.float32) for i in range(4))
+    fx, fy = np.float32(intrinsics.fx_in_pixels), np.float32(intrinsics.fy_in_pixels)
+    cx, cy = np.float32(intrinsics.cx_in_pixels), np.float32(intrinsics.cy_in_pixels)
     depth = background.depth_m.copy()
     surface = background.surface.copy()
     towel_ab = background.towel_ab.copy()
     incidence = background.incidence_cos.copy()
-    owner = np.full((h, w), -1, dtype=np.int64)
+    owner = np.full((h, w), -1, dtype=np.int32)
     order = sorted(range(len(layered.pieces)), key=lambda i: -layered.pieces[i].rank)
-    b0, b1, b2 = layered.bend
+    b0, b1, b2 = (np.float32(b) for b in layered.bend)
     for index in order:
         piece = layered.pieces[index]
-        o = origin + normal * piece.rank * layered.gap_m
-        corners = o + piece.polygon[:, :1] * ex + piece.polygon[:, 1:] * ey
+        o = origin + normal * np.float32(piece.rank * layered.gap_m)
+        polygon = piece.polygon.astype(np.float32)
+        corners = o + polygon[:, :1] * ex + polygon[:, 1:] * ey
         uv = intrinsics.project(corners)
         u0, v0 = np.maximum(np.floor(uv.min(axis=0)).astype(int) - 1, 0)
         u1 = min(int(np.ceil(uv[:, 0].max())) + 1, w - 1)
@@ -255,16 +259,15 @@ def _trace(
         if u1 < u0 or v1 < v0:
             continue
         # Rays of the box's pixels, as a column and a row broadcast against each other.
-        rx = ((np.arange(u0, u1 + 1) - intrinsics.cx_in_pixels) / intrinsics.fx_in_pixels)[None]
-        ry = ((np.arange(v0, v1 + 1) - intrinsics.cy_in_pixels) / intrinsics.fy_in_pixels)[:, None]
+        rx = ((np.arange(u0, u1 + 1, dtype=np.float32) - cx) / fx)[None]
+        ry = ((np.arange(v0, v1 + 1, dtype=np.float32) - cy) / fy)[:, None]
         facing = rx * normal[0] + ry * normal[1] + normal[2]
         t = (o @ normal) / facing
         px = t * (rx * ex[0] + ry * ex[1] + ex[2]) - o @ ex
         py = t * (rx * ey[0] + ry * ey[1] + ey[2]) - o @ ey
         inside = (t > 0) & (owner[v0 : v1 + 1, u0 : u1 + 1] < 0)
-        poly = piece.polygon
-        edges = np.roll(poly, -1, axis=0) - poly
-        for (ax, ay), (dx, dy) in zip(poly, edges, strict=True):
+        edges = np.roll(polygon, -1, axis=0) - polygon
+        for (ax, ay), (dx, dy) in zip(polygon, edges, strict=True):
             inside &= dx * (py - ay) - dy * (px - ax) >= 0.0
         local_v, local_u = np.nonzero(inside)
         vv, uu = local_v + v0, local_u + u0
@@ -276,8 +279,10 @@ def _trace(
         depth[vv, uu] = bent[front]
         owner[vv, uu] = index
         surface[vv, uu] = Surface.TOWEL
-        towel_ab[vv, uu] = piece.towel_ab(np.stack([px, py], axis=1))
-        ray_norm = np.sqrt(rx[0, local_u] ** 2 + ry[local_v, 0] ** 2 + 1.0)
+        to_towel = piece.plane_to_towel.astype(np.float32)
+        towel_ab[vv, uu, 0] = to_towel[0, 0] * px + to_towel[0, 1] * py + to_towel[0, 2]
+        towel_ab[vv, uu, 1] = to_towel[1, 0] * px + to_towel[1, 1] * py + to_towel[1, 2]
+        ray_norm = np.sqrt(rx[0, local_u] ** 2 + ry[local_v, 0] ** 2 + np.float32(1.0))
         incidence[vv, uu] = np.abs(facing[local_v, local_u]) / ray_norm
     return IdealView(depth, surface, towel_ab, incidence), owner
 

@@ -11,6 +11,8 @@ there are often lost or come back at a depth between the two.
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 import numpy.typing as npt
 from unfold_towel.configs.cell import DepthSensorConfig
@@ -72,8 +74,8 @@ def _discontinuities(z: npt.NDArray[np.float32], seen: BoolImage, jump_m: float)
 
 
 def apply_sensor_model(
-    depth_m: npt.NDArray[np.float64],
-    incidence_cos: npt.NDArray[np.float64],
+    depth_m: npt.NDArray[np.floating],
+    incidence_cos: npt.NDArray[np.floating],
     intrinsics: CameraIntrinsics,
     sensor: DepthSensorConfig,
     rng: np.random.Generator,
@@ -94,36 +96,54 @@ def apply_sensor_model(
 
     # Discontinuity pixels are dropped or, some of them, returned as a mixture
     # of the pixel and its most different 4-neighbour (a flying pixel).
-    edges = _discontinuities(filled, seen, sensor.edge_jump_m).ravel()[flat]
-    roll = rng.random(len(z), dtype=np.float32)
-    dropped = edges & (roll < sensor.edge_dropout_probability)
-    flying = edges & ~dropped
-    flying &= roll < sensor.edge_dropout_probability + sensor.edge_flying_probability
-    if flying.any():
+    edge = np.flatnonzero(_discontinuities(filled, seen, sensor.edge_jump_m).ravel()[flat])
+    roll = rng.random(len(edge), dtype=np.float32)
+    dropped = edge[roll < sensor.edge_dropout_probability]
+    flying = edge[
+        (roll >= sensor.edge_dropout_probability)
+        & (roll < sensor.edge_dropout_probability + sensor.edge_flying_probability)
+    ]
+    if len(flying):
         rows, cols = np.divmod(flat[flying], depth_m.shape[1])
         z[flying] = _mixed_depth(depth_m, rows, cols, rng)
 
     noise = rng.standard_normal(len(z), dtype=np.float32)
     disparity = focal_baseline / z + np.float32(sensor.disparity_noise_px) * noise
-    steps = np.float32(sensor.subpixel_steps)
-    disparity = np.round(disparity * steps) / steps
-    valid = (disparity > 0) & ~dropped
-    measured = focal_baseline / np.where(valid, disparity, np.float32(1.0))
-    valid &= (measured >= sensor.min_range_m) & (measured <= sensor.max_range_m)
-    # Delivered in whole millimetres, as OpenNI drivers publish depth; rounded in
-    # float64 so that the value is exactly what a 16-bit millimetre PNG reads back as.
-    millimetres = np.round(measured[valid].astype(np.float64) * 1000.0)
+    table = _depth_by_disparity_step(
+        float(focal_baseline), sensor.subpixel_steps, sensor.min_range_m, sensor.max_range_m
+    )
+    step = np.rint(disparity * np.float32(sensor.subpixel_steps)).astype(np.int64)
+    measured = table[np.clip(step, 0, len(table) - 1)]
+    measured[dropped] = 0.0
     out = np.zeros(depth_m.size, dtype=np.float32)
-    out[flat[valid]] = (millimetres / 1000.0).astype(np.float32)
+    out[flat] = measured
     return out.reshape(depth_m.shape)
 
 
+@functools.lru_cache(maxsize=8)
+def _depth_by_disparity_step(
+    focal_baseline: float, subpixel_steps: int, min_range_m: float, max_range_m: float
+) -> npt.NDArray[np.float32]:
+    """Delivered depth for each whole disparity step: out of range is 0, and the rest is
+    whole millimetres, as OpenNI drivers publish it (computed in float64, so a value is
+    exactly what a 16-bit millimetre PNG reads back as). The last entry is nearer than
+    the minimum range and catches every larger disparity.
+    """
+    top = int(np.floor(focal_baseline * subpixel_steps / min_range_m)) + 1
+    disparity = np.arange(top + 1, dtype=np.float64) / subpixel_steps
+    with np.errstate(divide="ignore"):
+        depth = focal_baseline / disparity
+    in_range = (depth >= min_range_m) & (depth <= max_range_m)
+    millimetres = np.where(in_range, np.round(depth * 1000.0), 0.0)
+    return (millimetres / 1000.0).astype(np.float32)
+
+
 def _mixed_depth(
-    depth_m: npt.NDArray[np.float64],
+    depth_m: npt.NDArray[np.floating],
     rows: npt.NDArray[np.int64],
     cols: npt.NDArray[np.int64],
     rng: np.random.Generator,
-) -> npt.NDArray[np.float64]:
+) -> npt.NDArray[np.floating]:
     h, w = depth_m.shape
     here = depth_m[rows, cols]
     best = here.copy()
@@ -132,5 +152,5 @@ def _mixed_depth(
         other = np.where(np.isfinite(other) & (other > 0), other, here)
         best = np.where(np.abs(other - here) > np.abs(best - here), other, best)
     mix = rng.random(len(here))
-    result: npt.NDArray[np.float64] = mix * here + (1.0 - mix) * best
+    result: npt.NDArray[np.floating] = mix * here + (1.0 - mix) * best
     return result
