@@ -74,10 +74,7 @@ def hang_towel(
     )
     world.set_gripper_pose(gripper, tcp_in_base)
     world.set_vertices(start)
-    corner_ab = np.zeros(2)
-    world.attach(
-        gripper, np.flatnonzero(np.linalg.norm(ab - corner_ab, axis=1) <= world.pinch_radius_m)
-    )
+    world.attach(gripper, np.flatnonzero(np.linalg.norm(ab, axis=1) <= world.pinch_radius_m))
 
     sim_s = wall_s = 0.0
     extra: tuple[float, float] | None = None
