@@ -1,0 +1,381 @@
+"""From segments to the paper's edges and junctions (Section II-A, last steps).
+
+Segments are classed by their angle to gravity in the image, cleaned of
+spurious short twins, snapped to the edges they run into, merged when one
+continues another of its class across a gap, and met at junctions: two lower
+ends, two upper ends, or an end on another edge.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+from unfold_towel.geometry import FloatArray
+from unfold_towel.perception.features import EdgeClass
+from unfold_towel.perception.lines import Segment
+from unfold_towel.perception.params import PerceptionParams
+
+TWIN_DISTANCE_PX = 8.0
+"""A shorter segment this close to a longer parallel one is its echo, not an edge: the
+step filter answers a strong step with a weak one of opposite sign about 5 px beside it."""
+SNAP_REACH_PX = 14.0
+"""An end is carried this far along its edge to meet the edge it runs into."""
+PARALLEL_DEG = 20.0
+FOLD_RAY_PX = 400.0
+
+
+@dataclass(eq=False)
+class Chain:
+    """An edge under construction: a polyline, upper end first."""
+
+    points: list[FloatArray]
+    silhouette: bool
+    support: float
+    strength: float
+    near_side: int
+    edge_class: EdgeClass = EdgeClass.VERTICAL
+    reaches_grasp: bool = False
+    fold: bool = False
+    parts: list[Segment] = field(default_factory=list)
+
+    @property
+    def upper(self) -> FloatArray:
+        return self.points[0]
+
+    @property
+    def lower(self) -> FloatArray:
+        return self.points[-1]
+
+    @property
+    def direction(self) -> FloatArray:
+        d = self.lower - self.upper
+        result: FloatArray = d / max(float(np.linalg.norm(d)), 1e-9)
+        return result
+
+    @property
+    def length(self) -> float:
+        pts = np.array(self.points)
+        return float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+
+
+@dataclass(frozen=True)
+class JunctionDraft:
+    pixel: FloatArray
+    edges: tuple[int, ...]
+
+
+def classify(direction: FloatArray, down: FloatArray, tolerance_deg: float) -> EdgeClass:
+    """The paper's four classes, from the angle between an edge and the image's down."""
+    cross = down[0] * direction[1] - down[1] * direction[0]
+    angle = np.degrees(np.arctan2(cross, float(direction @ down)))
+    if angle > 90.0:
+        angle -= 180.0
+    elif angle < -90.0:
+        angle += 180.0
+    if abs(angle) <= tolerance_deg:
+        return EdgeClass.VERTICAL
+    if abs(angle) >= 90.0 - tolerance_deg:
+        return EdgeClass.HORIZONTAL
+    # Positive: turning from down towards the image's -u, i.e. down and to the left.
+    return EdgeClass.LEFT if angle > 0 else EdgeClass.RIGHT
+
+
+def assemble(
+    segments: list[Segment],
+    down: FloatArray,
+    grasp_pixel: FloatArray,
+    params: PerceptionParams,
+) -> tuple[list[Chain], list[JunctionDraft]]:
+    chains = [_chain(s, down) for s in segments]
+    chains = _drop_twins(chains)
+    _snap_ends(chains)
+    chains = _merge(chains, down, params)
+    for chain in chains:
+        chain.points = _simplify(chain.points, params.douglas_peucker_px)
+        chain.edge_class = classify(chain.direction, down, params.class_tolerance_deg)
+    chains = [c for c in chains if c.length >= params.min_edge_px]
+    junctions = [
+        j
+        for j in _junctions(chains, params.junction_radius_px)
+        # Edges meeting at the grasp point meet at the gripper: that point is known apart.
+        if float(np.linalg.norm(j.pixel - grasp_pixel)) > params.junction_radius_px
+    ]
+    _extend_to_grasp(chains, junctions, grasp_pixel, params)
+    _mark_folds(chains)
+    return chains, junctions
+
+
+def _chain(segment: Segment, down: FloatArray) -> Chain:
+    start, end, side = segment.start, segment.end, segment.near_side
+    if (end - start) @ down < 0:
+        start, end, side = end, start, -side
+    return Chain(
+        [start.copy(), end.copy()],
+        segment.silhouette,
+        segment.support,
+        segment.strength,
+        side,
+        parts=[segment],
+    )
+
+
+def _drop_twins(chains: list[Chain]) -> list[Chain]:
+    """The paper's 'small spurious edge next to a big one': drop the echo."""
+    order = sorted(range(len(chains)), key=lambda i: -chains[i].length)
+    kept: list[Chain] = []
+    for i in order:
+        c = chains[i]
+        echo = False
+        for big in kept:
+            if _angle_deg(c.direction, big.direction) > PARALLEL_DEG:
+                continue
+            far = max(_point_segment_distance(p, big.upper, big.lower) for p in (c.upper, c.lower))
+            if far <= TWIN_DISTANCE_PX:
+                echo = True
+                break
+        if not echo:
+            kept.append(c)
+    return kept
+
+
+def _snap_ends(chains: list[Chain]) -> None:
+    """Carry each end to where its line meets the edge it runs into, if that is close."""
+    for c in chains:
+        for which in (0, -1):
+            end = c.points[which]
+            outward = -c.direction if which == 0 else c.direction
+            best: FloatArray | None = None
+            best_reach = SNAP_REACH_PX
+            for other in chains:
+                if other is c or _angle_deg(c.direction, other.direction) < PARALLEL_DEG:
+                    continue
+                hit = _ray_segment(end, outward, other.upper, other.lower, slack=SNAP_REACH_PX)
+                if hit is None:
+                    continue
+                reach, point = hit
+                if -SNAP_REACH_PX <= reach <= best_reach:
+                    best_reach = abs(reach)
+                    best = point
+            if best is not None:
+                c.points[which] = best
+
+
+def _merge(chains: list[Chain], down: FloatArray, params: PerceptionParams) -> list[Chain]:
+    """Join an edge to one of its class that continues it below, across a gap."""
+    chains = sorted(chains, key=lambda c: float(c.upper @ down))
+    merged = True
+    while merged:
+        merged = False
+        for a in chains:
+            for b in chains:
+                if a is b or not _continues(a, b, chains, params):
+                    continue
+                a.points = a.points + b.points
+                a.support = (a.support * a.length + b.support * b.length) / (a.length + b.length)
+                a.strength = min(a.strength, b.strength)
+                a.silhouette = a.silhouette and b.silhouette
+                a.parts += b.parts
+                chains.remove(b)
+                merged = True
+                break
+            if merged:
+                break
+    return chains
+
+
+def _continues(a: Chain, b: Chain, chains: list[Chain], params: PerceptionParams) -> bool:
+    if a.silhouette != b.silhouette:
+        return False
+    gap = float(np.linalg.norm(b.upper - a.lower))
+    if gap > params.merge_gap_px or (b.upper - a.lower) @ a.direction < -params.max_gap_px:
+        return False
+    if _angle_deg(a.direction, b.direction) > params.merge_angle_deg:
+        return False
+    # Collinear: b's ends near a's line.
+    normal = np.array([-a.direction[1], a.direction[0]])
+    if max(abs((b.upper - a.lower) @ normal), abs((b.lower - a.lower) @ normal)) > 4.0:
+        return False
+    # Not across another edge: then the gap is that edge's layer hiding this one.
+    for other in chains:
+        if other is a or other is b:
+            continue
+        if _segments_cross(a.lower, b.upper, other.upper, other.lower, margin=3.0):
+            return False
+    return True
+
+
+def _junctions(chains: list[Chain], radius: float) -> list[JunctionDraft]:
+    """The paper's rules: ends near ends (corners) and ends near another edge (T)."""
+    candidates: list[tuple[FloatArray, set[int]]] = []
+    for i, c in enumerate(chains):
+        for end in (c.upper, c.lower):
+            for j, other in enumerate(chains):
+                if j == i:
+                    continue
+                pts = np.array(other.points)
+                distance = min(
+                    _point_segment_distance(end, pts[k], pts[k + 1]) for k in range(len(pts) - 1)
+                )
+                if distance <= radius:
+                    candidates.append((end, {i, j}))
+    groups: list[tuple[list[FloatArray], set[int]]] = []
+    for point, members in candidates:
+        for points, edges in groups:
+            if np.linalg.norm(np.mean(points, axis=0) - point) <= radius:
+                points.append(point)
+                edges |= members
+                break
+        else:
+            groups.append(([point], set(members)))
+    return [
+        JunctionDraft(np.mean(points, axis=0), tuple(sorted(edges))) for points, edges in groups
+    ]
+
+
+def _extend_to_grasp(
+    chains: list[Chain],
+    junctions: list[JunctionDraft],
+    grasp_pixel: FloatArray,
+    params: PerceptionParams,
+) -> None:
+    """Section II-B: a vertical edge whose top is hidden continues up to the grasp point.
+
+    An edge of a towel hanging from a corner that runs near-vertical and points
+    at the grasp point is a fold through it; its upper part is hidden when the
+    edge's top ends on another edge or nowhere, rather than in a corner.
+    """
+    for i, c in enumerate(chains):
+        if c.edge_class is not EdgeClass.VERTICAL:
+            continue
+        if float(np.linalg.norm(c.upper - grasp_pixel)) <= params.junction_radius_px:
+            c.reaches_grasp = True
+            continue
+        if (grasp_pixel - c.upper) @ c.direction >= 0:
+            continue  # the grasp point is not above this edge
+        normal = np.array([-c.direction[1], c.direction[0]])
+        if abs((grasp_pixel - c.upper) @ normal) > params.extend_to_grasp_px:
+            continue
+        top_is_corner = any(
+            i in j.edges
+            and np.linalg.norm(j.pixel - c.upper) <= params.junction_radius_px
+            and any(
+                np.linalg.norm(j.pixel - chains[k].upper) <= params.junction_radius_px
+                or np.linalg.norm(j.pixel - chains[k].lower) <= params.junction_radius_px
+                for k in j.edges
+                if k != i
+            )
+            for j in junctions
+        )
+        c.reaches_grasp = not top_is_corner
+
+
+def _mark_folds(chains: list[Chain]) -> None:
+    """A silhouette edge is a fold when the layer inside it lies in front of the next one.
+
+    A flap folded to the front is bounded by its fold line on the silhouette and
+    by steps down to the layer behind; rays cast inwards from a fold line first
+    cross such a step from its near side. A free outline sees either the
+    silhouette across or a step from its far side.
+    """
+    inner = [c for c in chains if not c.silhouette]
+    if not inner:
+        return
+    for c in chains:
+        if not c.silhouette:
+            continue
+        votes = 0
+        for s in (0.25, 0.5, 0.75):
+            p0, p1 = _point_at(c, s)
+            d = (p1 - p0) / max(float(np.linalg.norm(p1 - p0)), 1e-9)
+            origin = p0 + (p1 - p0) * 0.5
+            for inward in (np.array([-d[1], d[0]]), np.array([d[1], -d[0]])):
+                hit = _first_hit(origin + 2.0 * inward, inward, chains, c)
+                if hit is None:
+                    continue
+                other, hit_point = hit
+                if other.silhouette:
+                    continue
+                # Which side of the step the ray came from.
+                od = other.direction
+                left = np.array([-od[1], od[0]])
+                came_from = 1 if (origin - hit_point) @ left > 0 else -1
+                votes += 1 if came_from == other.near_side else -1
+        c.fold = votes > 0
+
+
+def _point_at(c: Chain, s: float) -> tuple[FloatArray, FloatArray]:
+    """The polyline piece at fraction s of the length."""
+    pts = np.array(c.points)
+    lengths = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    target = s * lengths.sum()
+    k = int(np.searchsorted(np.cumsum(lengths), target))
+    k = min(k, len(pts) - 2)
+    return pts[k], pts[k + 1]
+
+
+def _first_hit(
+    origin: FloatArray, direction: FloatArray, chains: list[Chain], skip: Chain
+) -> tuple[Chain, FloatArray] | None:
+    best: tuple[float, Chain, FloatArray] | None = None
+    for other in chains:
+        if other is skip:
+            continue
+        pts = other.points
+        for k in range(len(pts) - 1):
+            hit = _ray_segment(origin, direction, pts[k], pts[k + 1], slack=0.0)
+            if hit is None:
+                continue
+            reach, point = hit
+            if 0.0 < reach <= FOLD_RAY_PX and (best is None or reach < best[0]):
+                best = (reach, other, point)
+    return None if best is None else (best[1], best[2])
+
+
+def _ray_segment(
+    origin: FloatArray, direction: FloatArray, a: FloatArray, b: FloatArray, slack: float
+) -> tuple[float, FloatArray] | None:
+    """Where the line origin + t*direction meets segment ab (extended by slack): (t, point)."""
+    ab = b - a
+    denom = direction[0] * ab[1] - direction[1] * ab[0]
+    if abs(denom) < 1e-9:
+        return None
+    rel = a - origin
+    t = (rel[0] * ab[1] - rel[1] * ab[0]) / denom
+    s = (rel[0] * direction[1] - rel[1] * direction[0]) / denom
+    length = float(np.linalg.norm(ab))
+    pad = slack / max(length, 1e-9)
+    if s < -pad or s > 1 + pad:
+        return None
+    return float(t), origin + t * direction
+
+
+def _segments_cross(
+    p0: FloatArray, p1: FloatArray, a: FloatArray, b: FloatArray, margin: float
+) -> bool:
+    d = p1 - p0
+    length = float(np.linalg.norm(d))
+    if length < 1e-9:
+        return False
+    hit = _ray_segment(p0, d / length, a, b, slack=margin)
+    return hit is not None and -margin <= hit[0] <= length + margin
+
+
+def _simplify(points: list[FloatArray], epsilon: float) -> list[FloatArray]:
+    if len(points) <= 2:
+        return points
+    curve = np.array(points, dtype=np.float32).reshape(-1, 1, 2)
+    simple = cv2.approxPolyDP(curve, epsilon, closed=False).reshape(-1, 2)
+    return [np.asarray(p, dtype=np.float64) for p in simple]
+
+
+def _angle_deg(u: FloatArray, v: FloatArray) -> float:
+    cos = abs(float(u @ v)) / max(float(np.linalg.norm(u) * np.linalg.norm(v)), 1e-12)
+    return float(np.degrees(np.arccos(min(cos, 1.0))))
+
+
+def _point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    ab = b - a
+    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * ab)))

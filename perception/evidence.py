@@ -1,0 +1,130 @@
+"""Edge evidence from 3D: the silhouette, and steps between layers inside it.
+
+A layer lying on another is a few millimetres nearer the camera, about the
+sensor's own noise at 1.5 m. A difference of Gaussians removes the surface's
+slope and bend, its gradient peaks on the steps, and what one pixel cannot
+show, the mean along a line can: lines.py verifies every inner edge that way.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+from unfold_towel.geometry import FloatArray
+from unfold_towel.perception.params import PerceptionParams
+from unfold_towel.perception.segmentation import BoolImage, Segmentation
+
+Image = npt.NDArray[np.float32]
+
+INNER_MARGIN_PX = 4
+"""Steps are not looked for this close to the silhouette, where the smoothing is one-sided."""
+TENSOR_SCALE_PX = 2.0
+RIDGE_NOISE_FACTOR = 2.2
+"""Ridge pixels weaker than this many noise sigmas do not vote."""
+
+
+@dataclass(frozen=True)
+class Evidence:
+    origin: tuple[int, int]
+    """(u, v) of the region of interest's top-left pixel in the frame."""
+    points: FloatArray
+    """(n, 2) evidence pixels (u, v) in frame coordinates."""
+    normal_angle: FloatArray
+    """(n,) direction of each pixel's edge normal, radians in [0, pi)."""
+    weight: FloatArray
+    """(n,) Hough vote of each pixel."""
+    silhouette: npt.NDArray[np.bool_]
+    """(n,) whether the pixel lies on the silhouette rather than on an inner step."""
+    step_gradient: tuple[Image, Image]
+    """ROI images of the step filter's gradient (mm per pixel), for verifying inner edges."""
+    step_noise: float
+    """Sigma of one gradient component where there is no step, mm per pixel."""
+    inner: BoolImage
+    """ROI pixels where steps were looked for."""
+
+
+def gather_evidence(
+    depth_m: npt.NDArray[np.float32], segmentation: Segmentation, params: PerceptionParams
+) -> Evidence:
+    mask = segmentation.mask
+    roi = segmentation.box
+    v0, u0 = roi[0].start, roi[1].start
+    m = mask[roi]
+    m8 = m.astype(np.uint8)
+    depth = depth_m[roi]
+
+    # Silhouette: border pixels of the mask that nothing in front of the towel hides.
+    kernel3 = np.ones((3, 3), np.uint8)
+    border = m & ~(cv2.erode(m8, kernel3, borderType=cv2.BORDER_REPLICATE) > 0)
+    hidden = cv2.dilate(segmentation.hidden_by[roi].astype(np.uint8), np.ones((7, 7), np.uint8))
+    border &= hidden == 0
+    border[[0, -1], :] = False
+    border[:, [0, -1]] = False
+    soft = cv2.GaussianBlur(m.astype(np.float32), (0, 0), 1.5)
+    sx = cv2.Sobel(soft, cv2.CV_32F, 1, 0, ksize=3)
+    sy = cv2.Sobel(soft, cv2.CV_32F, 0, 1, ksize=3)
+    bv, bu = np.nonzero(border)
+    border_angle = np.mod(np.arctan2(sy[bv, bu], sx[bv, bu]), np.pi)
+
+    # Inner steps: the gradient of a difference of Gaussians of depth, on the towel only.
+    weight = m.astype(np.float32)
+    d_mm = np.where(m, depth, 0.0).astype(np.float32) * np.float32(1000.0)
+    fine = _normalized_blur(d_mm, weight, params.inner_scale_px)
+    coarse = _normalized_blur(d_mm, weight, params.background_scale_px)
+    dog = fine - coarse
+    gx = cv2.Sobel(dog, cv2.CV_32F, 1, 0, ksize=3) * np.float32(0.125)
+    gy = cv2.Sobel(dog, cv2.CV_32F, 0, 1, ksize=3) * np.float32(0.125)
+    inner_size = 2 * INNER_MARGIN_PX + 1
+    inner = cv2.erode(m8, np.ones((inner_size, inner_size), np.uint8)) > 0
+    magnitude = np.hypot(gx, gy)
+    inside = magnitude[inner]
+    # The median of a 2-D Gaussian vector's length is 1.177 sigma; steps are too few to matter.
+    noise = float(np.median(inside)) / 1.177 if inside.size else 1.0
+    ridge = inner & _non_max(magnitude, gx, gy) & (magnitude > RIDGE_NOISE_FACTOR * noise)
+    iv, iu = np.nonzero(ridge)
+    # One pixel's gradient direction is as noisy as the step is weak; the structure
+    # tensor averages the direction along the edge.
+    jxx = cv2.GaussianBlur(gx * gx, (0, 0), TENSOR_SCALE_PX)[iv, iu]
+    jxy = cv2.GaussianBlur(gx * gy, (0, 0), TENSOR_SCALE_PX)[iv, iu]
+    jyy = cv2.GaussianBlur(gy * gy, (0, 0), TENSOR_SCALE_PX)[iv, iu]
+    inner_angle = np.mod(0.5 * np.arctan2(2.0 * jxy, jxx - jyy), np.pi)
+    inner_weight = np.minimum(magnitude[iv, iu] / (4.0 * noise), 1.0)
+
+    points = np.concatenate([np.stack([bu, bv], axis=1), np.stack([iu, iv], axis=1)]).astype(
+        np.float64
+    ) + np.array([u0, v0], dtype=np.float64)
+    return Evidence(
+        origin=(u0, v0),
+        points=points,
+        normal_angle=np.concatenate([border_angle, inner_angle]).astype(np.float64),
+        weight=np.concatenate([np.ones(len(bu)), inner_weight]).astype(np.float64),
+        silhouette=np.concatenate([np.ones(len(bu), bool), np.zeros(len(iu), bool)]),
+        step_gradient=(gx, gy),
+        step_noise=noise,
+        inner=inner,
+    )
+
+
+def _normalized_blur(values: Image, weight: Image, sigma: float) -> Image:
+    """Gaussian smoothing that ignores pixels of zero weight instead of pulling towards 0."""
+    num = cv2.GaussianBlur(values * weight, (0, 0), sigma)
+    den = cv2.GaussianBlur(weight, (0, 0), sigma)
+    result: Image = num / np.maximum(den, np.float32(1e-3))
+    return result
+
+
+def _non_max(magnitude: Image, gx: Image, gy: Image) -> BoolImage:
+    """Canny's thinning: keep a pixel only if no neighbour across the edge is stronger."""
+    angle = np.mod(np.arctan2(gy, gx), np.pi)
+    sector = (np.round(angle / (np.pi / 4)).astype(np.int8)) % 4
+    padded = np.pad(magnitude, 1)
+    keep = np.zeros(magnitude.shape, dtype=bool)
+    h, w = magnitude.shape
+    for index, (du, dv) in enumerate(((1, 0), (1, 1), (0, 1), (-1, 1))):
+        ahead = padded[1 + dv : 1 + dv + h, 1 + du : 1 + du + w]
+        behind = padded[1 - dv : 1 - dv + h, 1 - du : 1 - du + w]
+        keep |= (sector == index) & (magnitude >= ahead) & (magnitude > behind)
+    return keep

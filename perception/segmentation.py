@@ -1,0 +1,231 @@
+"""The towel's visible surface: what hangs below the gripper, in one piece with it.
+
+The gripper's pixel comes from the cell's forward kinematics, so the search
+starts from where the towel must be rather than from the largest blob, which
+on a real cell is often the table or a wall.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+from unfold_towel.frame import DepthFrame
+from unfold_towel.geometry import CameraIntrinsics, FloatArray
+from unfold_towel.perception.errors import PerceptionError
+from unfold_towel.perception.params import PerceptionParams
+
+BoolImage = npt.NDArray[np.bool_]
+
+SEED_WINDOW_PX = 12
+"""Half-width of the window below the grasp pixel where the towel must show."""
+MEDIAN_KERNEL_PX = 5
+COARSE_STEP = 4
+ROI_MARGIN_PX = 8
+OCCLUDER_MARGIN_M = 0.02
+"""Nearer than the towel around it by this much: something in front, hiding its border."""
+"""Smooths the ragged silhouette that edge dropout and flying pixels leave."""
+
+
+@dataclass(frozen=True)
+class Segmentation:
+    mask: BoolImage
+    """(h, w) the towel's visible surface."""
+    hidden_by: BoolImage
+    """(h, w) pixels of things in front of the towel or holding it (gripper, arm)."""
+    grasp_point_camera_m: FloatArray
+    """(3,) where gripper A holds the towel, in the optical frame."""
+    down_in_image: FloatArray
+    """(2,) unit image direction of gravity at the grasp pixel."""
+    box: tuple[slice, slice]
+    """Rows and columns that hold the towel and the gripper, with a margin."""
+
+
+def validate_frame(frame: DepthFrame, grasp_pixel: tuple[float, float]) -> None:
+    """Reject what no perception can work from, naming the problem."""
+    depth = frame.depth_m
+    k = frame.intrinsics
+    if not isinstance(depth, np.ndarray) or depth.ndim != 2:
+        raise PerceptionError("depth image must be a 2-D array of metres")
+    if depth.dtype != np.float32:
+        raise PerceptionError(f"depth image must be float32 metres, got dtype {depth.dtype}")
+    if depth.shape != (k.height_in_pixels, k.width_in_pixels):
+        raise PerceptionError(
+            f"depth image is {depth.shape[1]}x{depth.shape[0]} pixels but the intrinsics "
+            f"describe {k.width_in_pixels}x{k.height_in_pixels}"
+        )
+    if np.isnan(depth).any() or np.isinf(depth).any():
+        raise PerceptionError("depth image holds NaN or infinite values; use 0 for no reading")
+    if not (depth > 0).any():
+        raise PerceptionError("depth image is empty: no pixel has a reading")
+    u, v = grasp_pixel
+    if not (np.isfinite(u) and np.isfinite(v)):
+        raise PerceptionError("grasp pixel is not a number")
+    if not (0 <= u <= k.width_in_pixels - 1 and 0 <= v <= k.height_in_pixels - 1):
+        raise PerceptionError(
+            f"grasp pixel ({u:.1f}, {v:.1f}) is outside the {k.width_in_pixels}x"
+            f"{k.height_in_pixels} image"
+        )
+
+
+def segment_towel(
+    frame: DepthFrame,
+    grasp_pixel: tuple[float, float],
+    grasp_point_camera_m: FloatArray | None,
+    params: PerceptionParams,
+) -> Segmentation:
+    depth = frame.depth_m
+    k = frame.intrinsics
+    h, w = depth.shape
+    gu, gv = grasp_pixel
+    down_camera = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+    if grasp_point_camera_m is None:
+        grasp_point_camera_m = _grasp_point_from_depth(frame, grasp_pixel, down_camera)
+    grasp = np.asarray(grasp_point_camera_m, dtype=np.float64)
+    reach = k.fy_in_pixels / max(grasp[2], 0.1)
+    # A coarse pass on every fourth pixel finds the towel's box; the fine pass works in it.
+    coarse_labels, _ = _components(depth, grasp, down_camera, params, k, COARSE_STEP, None)
+    coarse_seed = _seed_window(
+        coarse_labels,
+        gu / COARSE_STEP,
+        gv / COARSE_STEP,
+        down_camera,
+        reach / COARSE_STEP,
+        SEED_WINDOW_PX // COARSE_STEP,
+    )
+    coarse_seed = coarse_seed[coarse_seed > 0]
+    if coarse_seed.size == 0:
+        raise PerceptionError(
+            f"no towel in view: nothing hangs below the grasp pixel ({gu:.0f}, {gv:.0f})"
+        )
+    rows, cols = np.nonzero(coarse_labels == np.bincount(coarse_seed).argmax())
+    margin = COARSE_STEP + ROI_MARGIN_PX
+    v0 = max(int(rows.min()) * COARSE_STEP - margin, 0)
+    v1 = min(int(rows.max()) * COARSE_STEP + margin + 1, h)
+    u0 = max(int(cols.min()) * COARSE_STEP - margin, 0)
+    u1 = min(int(cols.max()) * COARSE_STEP + margin + 1, w)
+    v0 = min(v0, max(int(gv) - margin, 0))  # keep the gripper in the box
+    box = (slice(v0, v1), slice(u0, u1))
+    labels, holder_box = _components(depth, grasp, down_camera, params, k, 1, box)
+    seed = _seed_window(labels, gu - u0, gv - v0, down_camera, reach, SEED_WINDOW_PX)
+    seed = seed[seed > 0]
+    if seed.size == 0:
+        raise PerceptionError(
+            f"no towel in view: nothing hangs below the grasp pixel ({gu:.0f}, {gv:.0f})"
+        )
+    in_box = (
+        cv2.medianBlur((labels == np.bincount(seed).argmax()).astype(np.uint8), MEDIAN_KERNEL_PX)
+        > 0
+    )
+    count = int(in_box.sum())
+    if count < params.min_towel_pixels:
+        raise PerceptionError(
+            f"no towel in view: only {count} pixels hang below the grasp pixel "
+            f"(at least {params.min_towel_pixels} expected)"
+        )
+    # Whatever stands in front of the towel hides its border there: no edge is claimed.
+    d_box = depth[box]
+    towel_depth = np.where(in_box, d_box, np.float32(np.inf)).astype(np.float32)
+    local_near = cv2.erode(towel_depth, np.ones((7, 7), np.uint8))
+    nearer = (d_box > 0) & ~in_box & (d_box < local_near - np.float32(OCCLUDER_MARGIN_M))
+    mask = np.zeros((h, w), dtype=bool)
+    mask[box] = in_box
+    hidden_by = np.zeros((h, w), dtype=bool)
+    hidden_by[box] = holder_box | nearer
+    down_image = k.project(grasp + 0.1 * down_camera)[0] - k.project(grasp)[0]
+    return Segmentation(
+        mask=mask,
+        hidden_by=hidden_by,
+        grasp_point_camera_m=grasp,
+        down_in_image=down_image / np.linalg.norm(down_image),
+        box=box,
+    )
+
+
+def _components(
+    depth_full: npt.NDArray[np.float32],
+    grasp: FloatArray,
+    down_camera: FloatArray,
+    params: PerceptionParams,
+    k: CameraIntrinsics,
+    step: int,
+    box: tuple[slice, slice] | None,
+) -> tuple[npt.NDArray[np.int32], BoolImage]:
+    """Labels of pieces of surface near the grasp point and below it, and the holder's pixels.
+
+    On every ``step``-th pixel, or inside ``box`` at full resolution.
+    """
+    if box is None:
+        depth = depth_full[::step, ::step]
+        us = np.arange(0, depth_full.shape[1], step, dtype=np.float32)
+        vs = np.arange(0, depth_full.shape[0], step, dtype=np.float32)
+    else:
+        depth = depth_full[box]
+        us = np.arange(box[1].start, box[1].stop, dtype=np.float32)
+        vs = np.arange(box[0].start, box[0].stop, dtype=np.float32)
+    xs = ((us - np.float32(k.cx_in_pixels)) / np.float32(k.fx_in_pixels))[None]
+    ys = ((vs - np.float32(k.cy_in_pixels)) / np.float32(k.fy_in_pixels))[:, None]
+    g = grasp.astype(np.float32)
+    dz = depth - g[2]
+    dx = xs * depth - g[0]
+    dy = ys * depth - g[1]
+    below = dx * np.float32(down_camera[0]) + dy * np.float32(down_camera[1])
+    below += dz * np.float32(down_camera[2])
+    near_grasp = (depth > 0) & (dx * dx + dy * dy + dz * dz <= np.float32(params.max_reach_m**2))
+    holder = near_grasp & (below < np.float32(params.gripper_clearance_m))
+    candidate = near_grasp & ~holder & ~_far_side_of_jumps(depth, params.surface_jump_m)
+    _, labels = cv2.connectedComponents(candidate.astype(np.uint8), connectivity=4)
+    return labels, holder
+
+
+def _far_side_of_jumps(depth: npt.NDArray[np.float32], jump_m: float) -> BoolImage:
+    """The farther pixel of every neighbouring pair whose depths differ by more than a jump."""
+    far = np.zeros(depth.shape, dtype=bool)
+    jump = np.float32(jump_m)
+    step = depth[1:] - depth[:-1]
+    far[1:] |= step > jump
+    far[:-1] |= step < -jump
+    step = depth[:, 1:] - depth[:, :-1]
+    far[:, 1:] |= step > jump
+    far[:, :-1] |= step < -jump
+    return far
+
+
+def _seed_window(
+    labels: npt.NDArray[np.int32],
+    gu: float,
+    gv: float,
+    down: FloatArray,
+    px_per_m: float,
+    half: int,
+) -> npt.NDArray[np.int32]:
+    """Labels just below the grasp pixel, past the fingertips."""
+    step = np.array([down[0], down[1]]) / max(np.hypot(down[0], down[1]), 1e-9)
+    centre = np.array([gu, gv]) + step * (0.04 * px_per_m + half)
+    u, v = int(round(centre[0])), int(round(centre[1]))
+    h, w = labels.shape
+    window = labels[
+        max(v - half, 0) : min(v + half + 1, h), max(u - half, 0) : min(u + half + 1, w)
+    ]
+    result: npt.NDArray[np.int32] = window.ravel()
+    return result
+
+
+def _grasp_point_from_depth(
+    frame: DepthFrame, grasp_pixel: tuple[float, float], down_camera: FloatArray
+) -> FloatArray:
+    """Without forward kinematics: the towel's depth just below the grasp pixel."""
+    depth = frame.depth_m
+    h, w = depth.shape
+    u, v = int(round(grasp_pixel[0])), int(round(grasp_pixel[1]))
+    window = depth[max(v, 0) : min(v + 30, h), max(u - 8, 0) : min(u + 9, w)]
+    seen = window[window > 0]
+    if seen.size == 0:
+        raise PerceptionError(
+            f"no towel in view: no depth reading just below the grasp pixel ({u}, {v})"
+        )
+    z = float(np.median(seen))
+    point: FloatArray = frame.intrinsics.deproject(np.array([[u, v]], dtype=float), z)[0]
+    return point
