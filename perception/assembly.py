@@ -23,6 +23,9 @@ step filter answers a strong step with a weak one of opposite sign about 5 px be
 SNAP_REACH_PX = 14.0
 """An end is carried this far along its edge to meet the edge it runs into."""
 PARALLEL_DEG = 20.0
+SHALLOW_DEG = 5.0
+SNAP_BESIDE_PX = 9.0
+"""An end this close beside another edge may be carried on to meet it at a shallow angle."""
 FOLD_RAY_PX = 400.0
 
 
@@ -141,22 +144,35 @@ def _drop_twins(chains: list[Chain]) -> list[Chain]:
 
 
 def _snap_ends(chains: list[Chain]) -> None:
-    """Carry each end to where its line meets the edge it runs into, if that is close."""
+    """Carry each end to where its line meets the edge it runs into, if that is close.
+
+    Close means within a few pixels along the edge, or, for an end lying beside
+    another edge and meeting it at a shallow angle, as far as the lines take to
+    cross: steps are not looked for right beside the silhouette, so folds that
+    reach it at a shallow angle near the held corner stop short of it.
+    """
     for c in chains:
         for which in (0, -1):
             end = c.points[which]
             outward = -c.direction if which == 0 else c.direction
             best: FloatArray | None = None
-            best_reach = SNAP_REACH_PX
+            best_reach = np.inf
             for other in chains:
-                if other is c or _angle_deg(c.direction, other.direction) < PARALLEL_DEG:
+                angle = _angle_deg(c.direction, other.direction)
+                if other is c or angle < SHALLOW_DEG:
+                    continue
+                beside = _point_segment_distance(end, other.upper, other.lower)
+                reach = SNAP_REACH_PX
+                if angle < PARALLEL_DEG + 20.0 and beside <= SNAP_BESIDE_PX:
+                    reach = max(reach, beside / np.sin(np.radians(angle)) + 2.0)
+                elif angle < PARALLEL_DEG:
                     continue
                 hit = _ray_segment(end, outward, other.upper, other.lower, slack=SNAP_REACH_PX)
                 if hit is None:
                     continue
-                reach, point = hit
-                if -SNAP_REACH_PX <= reach <= best_reach:
-                    best_reach = abs(reach)
+                along, point = hit
+                if -SNAP_REACH_PX <= along <= reach and abs(along) < best_reach:
+                    best_reach = abs(along)
                     best = point
             if best is not None:
                 c.points[which] = best
