@@ -16,3 +16,8 @@ class ConfigError(UnfoldTowelError):
         self.key_path = key_path
         self.message = message
         super().__init__(f"{key_path}: {message}" if key_path else message)
+
+
+class PerceptionError(UnfoldTowelError):
+    """A depth frame that cannot give towel features: malformed, empty, mismatched with
+    its camera, or showing no towel below the gripper. The message says which."""

@@ -10,6 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
+from unfold_towel.errors import PerceptionError
 from unfold_towel.geometry import CameraIntrinsics, HomogeneousMatrix
 
 DepthImage = npt.NDArray[np.float32]
@@ -28,8 +29,11 @@ class DepthFrame:
 
     def __post_init__(self) -> None:
         expected = (self.intrinsics.height_in_pixels, self.intrinsics.width_in_pixels)
-        if self.depth_m.shape != expected:
-            raise ValueError(
-                f"depth image is {self.depth_m.shape[1::-1]} pixels (w, h) "
-                f"but the intrinsics describe {expected[::-1]}"
+        shape = getattr(self.depth_m, "shape", None)
+        if shape is None or len(shape) != 2:
+            raise PerceptionError(f"depth image must be a 2-D array, got shape {shape}")
+        if shape != expected:
+            raise PerceptionError(
+                f"depth image is {shape[1]}x{shape[0]} pixels but the intrinsics "
+                f"describe {expected[1]}x{expected[0]}"
             )

@@ -8,6 +8,7 @@ ends, two upper ends, or an end on another edge.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import cv2
@@ -54,7 +55,7 @@ class Chain:
     @property
     def direction(self) -> FloatArray:
         d = self.lower - self.upper
-        result: FloatArray = d / max(float(np.linalg.norm(d)), 1e-9)
+        result: FloatArray = d / max(math.hypot(float(d[0]), float(d[1])), 1e-9)
         return result
 
     @property
@@ -352,19 +353,23 @@ def _first_hit(
 def _ray_segment(
     origin: FloatArray, direction: FloatArray, a: FloatArray, b: FloatArray, slack: float
 ) -> tuple[float, FloatArray] | None:
-    """Where the line origin + t*direction meets segment ab (extended by slack): (t, point)."""
-    ab = b - a
-    denom = direction[0] * ab[1] - direction[1] * ab[0]
+    """Where the line origin + t*direction meets segment ab (extended by slack): (t, point).
+
+    Plain float arithmetic: these run thousands of times per frame on 2-vectors.
+    """
+    ox, oy, dx, dy = float(origin[0]), float(origin[1]), float(direction[0]), float(direction[1])
+    ax, ay = float(a[0]), float(a[1])
+    abx, aby = float(b[0]) - ax, float(b[1]) - ay
+    denom = dx * aby - dy * abx
     if abs(denom) < 1e-9:
         return None
-    rel = a - origin
-    t = (rel[0] * ab[1] - rel[1] * ab[0]) / denom
-    s = (rel[0] * direction[1] - rel[1] * direction[0]) / denom
-    length = float(np.linalg.norm(ab))
-    pad = slack / max(length, 1e-9)
+    rx, ry = ax - ox, ay - oy
+    t = (rx * aby - ry * abx) / denom
+    s = (rx * dy - ry * dx) / denom
+    pad = slack / max(math.hypot(abx, aby), 1e-9)
     if s < -pad or s > 1 + pad:
         return None
-    return float(t), origin + t * direction
+    return t, np.array([ox + t * dx, oy + t * dy])
 
 
 def _segments_cross(
@@ -387,11 +392,14 @@ def _simplify(points: list[FloatArray], epsilon: float) -> list[FloatArray]:
 
 
 def _angle_deg(u: FloatArray, v: FloatArray) -> float:
-    cos = abs(float(u @ v)) / max(float(np.linalg.norm(u) * np.linalg.norm(v)), 1e-12)
-    return float(np.degrees(np.arccos(min(cos, 1.0))))
+    ux, uy, vx, vy = float(u[0]), float(u[1]), float(v[0]), float(v[1])
+    cos = abs(ux * vx + uy * vy) / max(math.hypot(ux, uy) * math.hypot(vx, vy), 1e-12)
+    return math.degrees(math.acos(min(cos, 1.0)))
 
 
 def _point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
-    ab = b - a
-    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * ab)))
+    px, py, ax, ay = float(p[0]), float(p[1]), float(a[0]), float(a[1])
+    abx, aby = float(b[0]) - ax, float(b[1]) - ay
+    t = ((px - ax) * abx + (py - ay) * aby) / max(abx * abx + aby * aby, 1e-12)
+    t = min(max(t, 0.0), 1.0)
+    return math.hypot(px - ax - t * abx, py - ay - t * aby)

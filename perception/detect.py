@@ -6,6 +6,7 @@ import numpy as np
 import numpy.typing as npt
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray
+from unfold_towel.perception.anchored import anchored_segments
 from unfold_towel.perception.assembly import assemble
 from unfold_towel.perception.evidence import gather_evidence
 from unfold_towel.perception.features import Edge, EdgeKind, Junction, TowelFeatures
@@ -36,6 +37,9 @@ def detect_features(
     evidence = gather_evidence(frame.depth_m, segmentation, params)
     segments = extract_segments(evidence, params)
     grasp = np.asarray(grasp_pixel, dtype=np.float64)
+    corners = [p for s in segments if s.silhouette for p in (s.start, s.end)]
+    anchors = np.array([grasp, *corners]).reshape(-1, 2)
+    segments += anchored_segments(evidence, anchors, segments, params)
     chains, drafts = assemble(segments, segmentation.down_in_image, grasp, params)
     depth, mask = frame.depth_m, segmentation.mask
     edges = []

@@ -22,7 +22,11 @@ Image = npt.NDArray[np.float32]
 INNER_MARGIN_PX = 4
 """Steps are not looked for this close to the silhouette, where the smoothing is one-sided."""
 TENSOR_SCALE_PX = 2.0
-RIDGE_NOISE_FACTOR = 2.2
+RIDGE_NOISE_FACTOR = 2.6
+NOISE_SUBSAMPLE = 3
+"""Every third row and column of the inside is plenty for the noise's median."""
+COARSE_TRUNCATE = 2.5
+"""The coarse blur's kernel reaches this many sigmas; its tails only carry the slope."""
 """Ridge pixels weaker than this many noise sigmas do not vote."""
 
 
@@ -79,11 +83,11 @@ def gather_evidence(
     gy = cv2.Sobel(dog, cv2.CV_32F, 0, 1, ksize=3) * np.float32(0.125)
     inner_size = 2 * INNER_MARGIN_PX + 1
     inner = cv2.erode(m8, np.ones((inner_size, inner_size), np.uint8)) > 0
-    magnitude = np.hypot(gx, gy)
-    inside = magnitude[inner]
+    magnitude = cv2.magnitude(gx, gy)
+    inside = magnitude[::NOISE_SUBSAMPLE, ::NOISE_SUBSAMPLE][inner[::NOISE_SUBSAMPLE, ::NOISE_SUBSAMPLE]]
     # The median of a 2-D Gaussian vector's length is 1.177 sigma; steps are too few to matter.
     noise = float(np.median(inside)) / 1.177 if inside.size else 1.0
-    ridge = inner & _non_max(magnitude, gx, gy) & (magnitude > RIDGE_NOISE_FACTOR * noise)
+    ridge = _non_max(magnitude, gx, gy, inner & (magnitude > RIDGE_NOISE_FACTOR * noise))
     iv, iu = np.nonzero(ridge)
     # One pixel's gradient direction is as noisy as the step is weak; the structure
     # tensor averages the direction along the edge.
@@ -110,21 +114,25 @@ def gather_evidence(
 
 def _normalized_blur(values: Image, weight: Image, sigma: float) -> Image:
     """Gaussian smoothing that ignores pixels of zero weight instead of pulling towards 0."""
-    num = cv2.GaussianBlur(values * weight, (0, 0), sigma)
-    den = cv2.GaussianBlur(weight, (0, 0), sigma)
+    size = 2 * int(np.ceil(COARSE_TRUNCATE * sigma)) + 1
+    num = cv2.GaussianBlur(values * weight, (size, size), sigma)
+    den = cv2.GaussianBlur(weight, (size, size), sigma)
     result: Image = num / np.maximum(den, np.float32(1e-3))
     return result
 
 
-def _non_max(magnitude: Image, gx: Image, gy: Image) -> BoolImage:
-    """Canny's thinning: keep a pixel only if no neighbour across the edge is stronger."""
-    angle = np.mod(np.arctan2(gy, gx), np.pi)
-    sector = (np.round(angle / (np.pi / 4)).astype(np.int8)) % 4
-    padded = np.pad(magnitude, 1)
-    keep = np.zeros(magnitude.shape, dtype=bool)
+def _non_max(magnitude: Image, gx: Image, gy: Image, candidate: BoolImage) -> BoolImage:
+    """Canny's thinning, on the candidate pixels only: keep a pixel if no neighbour across
+    the edge is stronger."""
+    v, u = np.nonzero(candidate)
+    angle = np.mod(np.arctan2(gy[v, u], gx[v, u]), np.pi)
+    sector = (np.round(angle / (np.pi / 4)).astype(np.int64)) % 4
+    du = np.array([1, 1, 0, -1])[sector]
+    dv = np.array([0, 1, 1, 1])[sector]
     h, w = magnitude.shape
-    for index, (du, dv) in enumerate(((1, 0), (1, 1), (0, 1), (-1, 1))):
-        ahead = padded[1 + dv : 1 + dv + h, 1 + du : 1 + du + w]
-        behind = padded[1 - dv : 1 - dv + h, 1 - du : 1 - du + w]
-        keep |= (sector == index) & (magnitude >= ahead) & (magnitude > behind)
+    here = magnitude[v, u]
+    ahead = magnitude[np.clip(v + dv, 0, h - 1), np.clip(u + du, 0, w - 1)]
+    behind = magnitude[np.clip(v - dv, 0, h - 1), np.clip(u - du, 0, w - 1)]
+    keep = np.zeros(magnitude.shape, dtype=bool)
+    keep[v[(here >= ahead) & (here > behind)], u[(here >= ahead) & (here > behind)]] = True
     return keep

@@ -24,6 +24,8 @@ RHO_BIN_PX = 2.0
 VOTE_SPREAD_BINS = 2
 """A pixel votes for normals within this many bins of its own."""
 LINE_WIDTH_PX = 2.0
+CLAIM_BAND_PX = 6.0
+"""Points this close to a Hough line are all that its fit and claim can touch."""
 """Evidence within this of a line supports it."""
 ANGLE_SUPPORT_DEG = 15.0
 SILHOUETTE_ANGLE_SUPPORT_DEG = 8.0
@@ -132,16 +134,23 @@ def _segments_on_line(
 ) -> tuple[list[Segment], np.ndarray]:
     """The supported runs along one Hough line, refitted, and the pixels they claim."""
     used = np.zeros(len(xy), dtype=bool)
-    angle_tol = np.radians(ANGLE_SUPPORT_DEG)
+    # Everything below works on a band around the line: a few hundred of thousands of points.
+    band = np.flatnonzero(alive & (np.abs(xy @ normal - rho) <= CLAIM_BAND_PX))
     theta = float(np.arctan2(normal[1], normal[0])) % np.pi
-    diff = np.abs(evidence.normal_angle - theta)
-    tolerance = np.where(evidence.silhouette, np.radians(SILHOUETTE_ANGLE_SUPPORT_DEG), angle_tol)
+    diff = np.abs(evidence.normal_angle[band] - theta)
+    tolerance = np.where(
+        evidence.silhouette[band],
+        np.radians(SILHOUETTE_ANGLE_SUPPORT_DEG),
+        np.radians(ANGLE_SUPPORT_DEG),
+    )
     compatible = np.minimum(diff, np.pi - diff) <= tolerance
-    near = alive & compatible & (np.abs(xy @ normal - rho) <= LINE_WIDTH_PX + 1.0)
-    index = np.flatnonzero(near)
+    near_band = compatible & (np.abs(xy[band] @ normal - rho) <= LINE_WIDTH_PX + 1.0)
+    index = band[near_band]
     if len(index) < 4:
         used[index] = True
         return [], used
+    near = np.zeros(len(xy), dtype=bool)
+    near[index] = True
     direction = np.array([-normal[1], normal[0]])
     t = xy[index] @ direction
     order = np.argsort(t)
@@ -153,21 +162,20 @@ def _segments_on_line(
         members = index[run]
         if t[run[-1]] - t[run[0]] < params.min_edge_px or len(members) < 6:
             continue
-        segment = _fit(evidence, xy, centre, members, near, params)
+        segment = _fit(evidence, xy, centre, members, index, params)
         if segment is not None:
             segments.append(segment)
             # Claim what else lies on the fitted segment, so no twin line is found.
             d = segment.direction
             n2 = np.array([-d[1], d[0]])
-            rel = xy - (segment.start - centre)
+            rel = xy[band] - (segment.start - centre)
             along = rel @ d
             claim = (
-                alive
-                & (np.abs(rel @ n2) <= LINE_WIDTH_PX + 0.5)
+                (np.abs(rel @ n2) <= LINE_WIDTH_PX + 0.5)
                 & (along >= -2.0)
                 & (along <= segment.length + 2.0)
             )
-            used |= claim
+            used[band[claim]] = True
     return segments, used
 
 
@@ -176,7 +184,7 @@ def _fit(
     xy: FloatArray,
     centre: FloatArray,
     members: np.ndarray,
-    near: np.ndarray,
+    pool: np.ndarray,
     params: PerceptionParams,
 ) -> Segment | None:
     """Total least squares through the run, refitted on what lies close to the fit.
@@ -184,7 +192,6 @@ def _fit(
     Near a corner the Hough band also holds the neighbouring edge's pixels, which
     would tilt a single fit. Inner runs must then show a step above the noise.
     """
-    pool = np.flatnonzero(near)
     pts = xy[members]
     mean = pts.mean(axis=0)
     d = np.linalg.svd(pts - mean, full_matrices=False)[2][0]

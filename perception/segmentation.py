@@ -14,7 +14,7 @@ import numpy as np
 import numpy.typing as npt
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import CameraIntrinsics, FloatArray
-from unfold_towel.perception.errors import PerceptionError
+from unfold_towel.errors import PerceptionError
 from unfold_towel.perception.params import PerceptionParams
 
 BoolImage = npt.NDArray[np.bool_]
@@ -44,20 +44,18 @@ class Segmentation:
 
 
 def validate_frame(frame: DepthFrame, grasp_pixel: tuple[float, float]) -> None:
-    """Reject what no perception can work from, naming the problem."""
+    """Reject what no perception can work from, naming the problem.
+
+    The frame's shape already matches its intrinsics: DepthFrame checks that.
+    """
     depth = frame.depth_m
     k = frame.intrinsics
-    if not isinstance(depth, np.ndarray) or depth.ndim != 2:
-        raise PerceptionError("depth image must be a 2-D array of metres")
     if depth.dtype != np.float32:
         raise PerceptionError(f"depth image must be float32 metres, got dtype {depth.dtype}")
-    if depth.shape != (k.height_in_pixels, k.width_in_pixels):
-        raise PerceptionError(
-            f"depth image is {depth.shape[1]}x{depth.shape[0]} pixels but the intrinsics "
-            f"describe {k.width_in_pixels}x{k.height_in_pixels}"
-        )
     if np.isnan(depth).any() or np.isinf(depth).any():
         raise PerceptionError("depth image holds NaN or infinite values; use 0 for no reading")
+    if (depth < 0).any():
+        raise PerceptionError("depth image holds negative values; use 0 for no reading")
     if not (depth > 0).any():
         raise PerceptionError("depth image is empty: no pixel has a reading")
     u, v = grasp_pixel

@@ -44,8 +44,13 @@ def _parser() -> argparse.ArgumentParser:
     )
     commands = parser.add_subparsers(dest="command")
     bench = commands.add_parser("bench", help="run a benchmark and print its numbers")
-    bench.add_argument("suite", choices=["arms", "sim"])
-    bench.add_argument("--count", type=int, default=None, help="cases (arms: 200, sim: 20)")
+    bench.add_argument("suite", choices=["arms", "sim", "perception"])
+    bench.add_argument(
+        "--count", type=int, default=None, help="cases (arms: 200, sim: 20, perception: 500)"
+    )
+    bench.add_argument(
+        "--source", default="layered", help="perception frames: layered (default) or physics"
+    )
     bench.add_argument("--seed", type=int, default=0)
     bench.add_argument("--json", action="store_true", help="print one JSON object on the last line")
     bench.add_argument("--config", type=Path, default=None, dest="bench_config")
@@ -55,6 +60,19 @@ def _parser() -> argparse.ArgumentParser:
     simulate.add_argument("--count", type=int, default=1)
     simulate.add_argument("--out", type=Path, required=True)
     simulate.add_argument("--config", type=Path, default=None, dest="bench_config")
+    features = commands.add_parser(
+        "features", help="find the towel's edges and junctions in a recorded depth frame"
+    )
+    features.add_argument("--depth", type=Path, required=True, help="16-bit depth PNG, mm")
+    features.add_argument("--camera", type=Path, required=True, help="the frame's camera YAML")
+    features.add_argument("--out", type=Path, required=True, help="FEATURES.json to write")
+    features.add_argument("--debug-png", type=Path, default=None, help="picture of the features")
+    features.add_argument(
+        "--grasp-pixel",
+        default=None,
+        help="U,V where gripper A holds the towel (default: the cell's hold pose projected)",
+    )
+    features.add_argument("--config", type=Path, default=None, dest="bench_config")
     return parser
 
 
@@ -63,7 +81,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     config_path = getattr(args, "bench_config", None) or args.config or default_config()
     try:
         if args.command == "bench":
-            return _bench(config_path, args.suite, args.count, args.seed, args.json)
+            return _bench(config_path, args.suite, args.count, args.seed, args.json, args.source)
+        if args.command == "features":
+            return _features(config_path, args)
         if args.command == "simulate":
             return _simulate(config_path, args.source, args.seed, args.count, args.out)
         if args.check:
@@ -93,10 +113,19 @@ def _check(config_path: Path) -> int:
     return EXIT_OK
 
 
-def _bench(config_path: Path, suite: str, count: int | None, seed: int, as_json: bool) -> int:
+def _bench(
+    config_path: Path, suite: str, count: int | None, seed: int, as_json: bool, source: str
+) -> int:
     from unfold_towel.configs.cell import load_cell
+    from unfold_towel.robots.sim.sources import SOURCES
 
-    count = {"arms": 200, "sim": 20}[suite] if count is None else count
+    count = {"arms": 200, "sim": 20, "perception": 500}[suite] if count is None else count
+    if suite == "perception" and source not in SOURCES:
+        print(
+            f"unfold-towel: unknown --source '{source}'; expected one of {', '.join(SOURCES)}",
+            file=sys.stderr,
+        )
+        return EXIT_USAGE
     if count <= 0:
         print("unfold-towel: --count must be positive", file=sys.stderr)
         return EXIT_USAGE
@@ -107,15 +136,55 @@ def _bench(config_path: Path, suite: str, count: int | None, seed: int, as_json:
         from unfold_towel.arms.model import CellModel
 
         result = run_arms_bench(CellModel.from_config(config), count, seed).as_dict()
-    else:
+    elif suite == "sim":
         from unfold_towel.robots.sim.bench import as_dict, run_sim_bench
 
         result = as_dict(run_sim_bench(config, count, seed))
+    else:
+        from unfold_towel.tasks.perception_bench import run_perception_bench
+
+        result = run_perception_bench(config, source, count, seed).as_dict()
     if not as_json:
         for key, value in result.items():
             print(f"{key:>24}: {value}")
     print(json.dumps(result))
     return EXIT_OK
+
+
+def _features(config_path: Path, args: argparse.Namespace) -> int:
+    from unfold_towel.configs.cell import load_cell
+    from unfold_towel.perception.debug_image import draw_features
+    from unfold_towel.perception.detect import detect_features
+    from unfold_towel.robots.sim.dataset import read_depth_frame
+    from unfold_towel.tasks.outputs import write_json, write_png
+    from unfold_towel.tasks.perception_bench import grasp_from_cell
+
+    frame = read_depth_frame(args.depth, args.camera)
+    point = None
+    if args.grasp_pixel is None:
+        pixel, point = grasp_from_cell(load_cell(config_path), frame.camera_in_base)
+        grasp = (float(pixel[0]), float(pixel[1]))
+    else:
+        grasp = _pixel_argument(args.grasp_pixel)
+    features = detect_features(frame, grasp, point)
+    # Both files or neither: the picture is drawn before anything is written.
+    picture = draw_features(frame.depth_m, features) if args.debug_png else None
+    write_json(args.out, features.to_dict())
+    if picture is not None:
+        write_png(args.debug_png, picture)
+    print(
+        f"{args.out}: {len(features.edges)} edges, {len(features.junctions)} junctions, "
+        f"{features.towel_pixels} towel pixels"
+    )
+    return EXIT_OK
+
+
+def _pixel_argument(text: str) -> tuple[float, float]:
+    try:
+        u, v = (float(x) for x in text.split(","))
+    except ValueError:
+        raise ConfigError("--grasp-pixel", f"expected U,V in pixels, got '{text}'") from None
+    return (u, v)
 
 
 def _simulate(config_path: Path, source: str, seed: int, count: int, out: Path) -> int:

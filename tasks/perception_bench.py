@@ -69,6 +69,9 @@ class PerceptionBench:
     failed_frames: int
     """Frames where perception raised (counted as all wrong)."""
 
+    def as_dict(self) -> dict[str, object]:
+        return asdict(self)
+
 
 def grasp_from_cell(cell: CellConfig, camera_in_base: FloatArray) -> tuple[FloatArray, FloatArray]:
     """The holding TCP through the camera model, as forward kinematics gives it on a cell."""
@@ -113,6 +116,8 @@ def score_frame(features: TowelFeatures, truth: FrameTruth, elapsed_ms: float) -
 
 
 def run_perception_bench(cell: CellConfig, source: str, count: int, seed: int) -> PerceptionBench:
+    """Score ``count`` frames from ``seed`` on; timings on one core, as the goal is set."""
+    cv2.setNumThreads(1)
     scores: list[FrameScore] = []
     floor_ms: list[float] = []
     failed = 0
@@ -151,10 +156,6 @@ def run_perception_bench(cell: CellConfig, source: str, count: int, seed: int) -
         floor_median_ms=round(statistics.median(floor_ms), 2) if floor_ms else 0.0,
         failed_frames=failed,
     )
-
-
-def as_dict(result: PerceptionBench) -> dict[str, object]:
-    return asdict(result)
 
 
 def _floor_ms(depth_m: np.ndarray) -> float:

@@ -75,15 +75,25 @@ def read_depth_frame(depth_png: Path, camera_yaml: Path) -> DepthFrame:
         raise DatasetError(f"cannot read depth image {depth_png}")
     if millimetres.dtype != np.uint16 or millimetres.ndim != 2:
         raise DatasetError(f"{depth_png} is not a single-channel 16-bit depth image")
-    camera = yaml.safe_load(camera_yaml.read_text())
-    info = CameraInfo.model_validate(camera["camera_info"])
+    try:
+        camera = yaml.safe_load(camera_yaml.read_text())
+        info = CameraInfo.model_validate(camera["camera_info"])
+        camera_in_base = np.array(camera["camera_in_base"], dtype=np.float64).reshape(4, 4)
+        frame_id, stamp_s = str(camera["frame_id"]), float(camera["stamp_s"])
+    except OSError as error:
+        raise DatasetError(f"cannot read camera file {camera_yaml}: {error.strerror}") from None
+    except (yaml.YAMLError, KeyError, TypeError, ValueError) as error:
+        detail = f"missing key {error}" if isinstance(error, KeyError) else str(error)
+        raise DatasetError(
+            f"{camera_yaml} is not a camera file: {detail.splitlines()[0]}"
+        ) from None
     intrinsics: CameraIntrinsics = info.intrinsics
     return DepthFrame(
         depth_m=(millimetres.astype(np.float64) / 1000.0).astype(np.float32),
         intrinsics=intrinsics,
-        camera_in_base=np.array(camera["camera_in_base"], dtype=np.float64),
-        frame_id=str(camera["frame_id"]),
-        stamp_s=float(camera["stamp_s"]),
+        camera_in_base=camera_in_base,
+        frame_id=frame_id,
+        stamp_s=stamp_s,
     )
 
 

@@ -390,7 +390,13 @@ def _junctions(edges: list[EdgeTruth]) -> FloatArray:
 def layered_frame(cell: CellConfig, seed: int) -> SimulatedFrame:
     """One seeded layered towel, rendered with the cell's camera and sensor model."""
     rng = np.random.default_rng(seed)
-    layered = random_layered_towel(cell, rng)
+    return render_layered(cell, random_layered_towel(cell, rng), rng)
+
+
+def render_layered(
+    cell: CellConfig, layered: LayeredTowel, rng: np.random.Generator
+) -> SimulatedFrame:
+    """A given layered towel through the cell's camera, sensor noise drawn from ``rng``."""
     camera = cell.camera
     camera_in_base = camera.pose_in_base.matrix
     plane_in_camera = invert_pose(camera_in_base) @ layered.plane_in_base
