@@ -14,7 +14,7 @@ import cv2
 import numpy as np
 from unfold_towel.geometry import FloatArray
 from unfold_towel.perception.evidence import Evidence
-from unfold_towel.perception.lines import CORRELATION_PX, Segment
+from unfold_towel.perception.lines import CORRELATION_PX, Segment, mean_step
 from unfold_towel.perception.params import PerceptionParams
 
 RAY_STEP_DEG = 1.0
@@ -23,6 +23,14 @@ MAX_REACH_PX = 320.0
 ANCHOR_Z = 8.0
 """Sigmas a ray's step must reach: about 10^5 rays and lengths are tried per anchor."""
 SAME_ANCHOR_PX = 8.0
+REFINE_BAND_PX = 3.0
+REFIT_WIDTH_PX = 1.5
+MIN_REFINE_POINTS = 6
+KEEP_ANCHOR_PX = 4.0
+MIN_SUPPORT = 0.5
+KNOWN_ANGLE_DEG = 10.0
+CORNER_MIN_DEG = 20.0
+CORNER_REACH_PX = 22.0
 NEAR_KNOWN_PX = 4.0
 
 
@@ -45,7 +53,7 @@ def anchored_segments(
     t = (np.arange(samples) + 0.5) * SAMPLE_PX
     per_sample = np.float32(SAMPLE_PX / CORRELATION_PX)
     noise = np.float32(evidence.step_noise)
-    min_count = 1.5 * params.min_edge_px / SAMPLE_PX
+    min_count = params.min_edge_px / SAMPLE_PX
     found: list[Segment] = []
     for anchor in _distinct(anchors):
         # Rays as rows of a polar resampling: row i is the ray at i degrees from +u.
@@ -94,22 +102,76 @@ def _as_segment(
     d = d / length
     for other in known:
         od = other.direction
-        if abs(float(d @ od)) < np.cos(np.radians(8.0)):
+        if abs(float(d @ od)) < np.cos(np.radians(KNOWN_ANGLE_DEG)):
             continue
         n = np.array([-od[1], od[0]])
         mid = start + d * length / 2
         if abs(float((mid - other.start) @ n)) <= NEAR_KNOWN_PX:
             return None
-    from unfold_towel.perception.lines import _mean_step
-
-    step, side = _mean_step(evidence, start, end)
+        if _distance(start, other.start, other.end) <= SAME_ANCHOR_PX:
+            return None  # from the start of a known edge, along it: that edge again
+    refined = _refine(evidence, start, end)
+    if refined is None:
+        return None
+    start, end, support = refined
+    if support < MIN_SUPPORT:
+        return None  # a ray across the grain of the ridge pixels, not along an edge
+    d = (end - start) / max(float(np.linalg.norm(end - start)), 1e-9)
+    length = float(np.linalg.norm(end - start))
+    if length < params.min_edge_px:
+        return None
+    step, side = mean_step(evidence, start, end)
     samples = max(length / CORRELATION_PX, 1.0)
     bound = max(params.step_snr * evidence.step_noise / np.sqrt(samples), params.min_step_mm_per_px)
     if step < bound:
         return None
     if d[1] < 0 or (d[1] == 0 and d[0] < 0):
         start, end, side = end, start, -side
-    return Segment(start.copy(), end.copy(), False, 1.0, step / bound, side)
+    return Segment(start.copy(), end.copy(), False, support, step / bound, side)
+
+
+def _refine(
+    evidence: Evidence, start: FloatArray, end: FloatArray
+) -> tuple[FloatArray, FloatArray, float] | None:
+    """The ray, refitted to the ridge pixels along it: a ray from an anchor a few pixels
+    off the edge's true start crosses the edge instead of following it.
+
+    The anchor end is kept where the fit passes close to it; the far end is where
+    the ridge pixels stop.
+    """
+    inner = ~evidence.silhouette
+    d = (end - start) / max(float(np.linalg.norm(end - start)), 1e-9)
+    n = np.array([-d[1], d[0]])
+    rel = evidence.points - start
+    along = rel @ d
+    length = float(np.linalg.norm(end - start))
+    near = inner & (np.abs(rel @ n) <= REFINE_BAND_PX) & (along >= -2.0) & (along <= length + 2.0)
+    pts = evidence.points[near]
+    if len(pts) < MIN_REFINE_POINTS:
+        return None
+    mean = pts.mean(axis=0)
+    fd = np.linalg.svd(pts - mean, full_matrices=False)[2][0]
+    if fd @ d < 0:
+        fd = -fd
+    fn = np.array([-fd[1], fd[0]])
+    close = np.abs((pts - mean) @ fn) <= REFIT_WIDTH_PX
+    pts = pts[close]
+    if len(pts) < MIN_REFINE_POINTS:
+        return None
+    t = (pts - mean) @ fd
+    t_anchor = float((start - mean) @ fd)
+    lo = t_anchor if abs(float((start - mean) @ fn)) <= KEEP_ANCHOR_PX else float(t.min())
+    hi = float(t.max())
+    if hi - lo < 1.0:
+        return None
+    covered = np.unique(np.round(t[(t >= lo) & (t <= hi)]).astype(np.int64)).size
+    return mean + fd * lo, mean + fd * hi, min(covered / (hi - lo), 1.0)
+
+
+def _distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    ab = b - a
+    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * ab)))
 
 
 def _peaks(values: FloatArray, floor: float) -> list[int]:
@@ -121,6 +183,31 @@ def _peaks(values: FloatArray, floor: float) -> list[int]:
         if values[i] >= window.max():
             peaks.append(int(i))
     return peaks
+
+
+def silhouette_corners(segments: list[Segment]) -> list[FloatArray]:
+    """Where silhouette segments that stop short of each other would meet.
+
+    The sensor loses pixels at sharp corners, so segment ends lie a few pixels
+    inside them; a flap's border starts at the corner itself.
+    """
+    sil = [s for s in segments if s.silhouette]
+    corners: list[FloatArray] = []
+    for i, a in enumerate(sil):
+        for b in sil[i + 1 :]:
+            if abs(float(a.direction @ b.direction)) > np.cos(np.radians(CORNER_MIN_DEG)):
+                continue
+            ends = [(p, q) for p in (a.start, a.end) for q in (b.start, b.end)]
+            p, q = min(ends, key=lambda e: float(np.linalg.norm(e[0] - e[1])))
+            if np.linalg.norm(p - q) > CORNER_REACH_PX:
+                continue
+            # Intersection of the two lines.
+            m = np.array([a.direction, -b.direction]).T
+            s, _ = np.linalg.solve(m, b.start - a.start)
+            x = a.start + s * a.direction
+            if max(np.linalg.norm(x - p), np.linalg.norm(x - q)) <= CORNER_REACH_PX:
+                corners.append(x)
+    return corners
 
 
 def _distinct(points: FloatArray) -> list[FloatArray]:

@@ -25,6 +25,7 @@ SNAP_REACH_PX = 14.0
 """An end is carried this far along its edge to meet the edge it runs into."""
 PARALLEL_DEG = 20.0
 SHALLOW_DEG = 5.0
+CORNER_REACH_PX = 22.0
 SNAP_BESIDE_PX = 9.0
 """An end this close beside another edge may be carried on to meet it at a shallow angle."""
 FOLD_RAY_PX = 400.0
@@ -90,6 +91,7 @@ def assemble(
     segments: list[Segment],
     down: FloatArray,
     grasp_pixel: FloatArray,
+    image_size: tuple[int, int],
     params: PerceptionParams,
 ) -> tuple[list[Chain], list[JunctionDraft]]:
     chains = [_chain(s, down) for s in segments]
@@ -100,11 +102,16 @@ def assemble(
         chain.points = _simplify(chain.points, params.douglas_peucker_px)
         chain.edge_class = classify(chain.direction, down, params.class_tolerance_deg)
     chains = [c for c in chains if c.length >= params.min_edge_px]
+    width, height = image_size
+    r = params.junction_radius_px
     junctions = [
         j
-        for j in _junctions(chains, params.junction_radius_px)
+        for j in _junctions(chains, r)
         # Edges meeting at the grasp point meet at the gripper: that point is known apart.
-        if float(np.linalg.norm(j.pixel - grasp_pixel)) > params.junction_radius_px
+        if float(np.linalg.norm(j.pixel - grasp_pixel)) > r
+        # Edges cut by the image's border end there, whether or not they meet beyond it.
+        and r <= j.pixel[0] <= width - 1 - r
+        and r <= j.pixel[1] <= height - 1 - r
     ]
     _extend_to_grasp(chains, junctions, grasp_pixel, params)
     _mark_folds(chains)
@@ -163,7 +170,9 @@ def _snap_ends(chains: list[Chain]) -> None:
                 if other is c or angle < SHALLOW_DEG:
                     continue
                 beside = _point_segment_distance(end, other.upper, other.lower)
-                reach = SNAP_REACH_PX
+                # Two silhouette edges that stop short of each other lost their corner
+                # to the sensor's dropout there.
+                reach = CORNER_REACH_PX if c.silhouette and other.silhouette else SNAP_REACH_PX
                 if angle < PARALLEL_DEG + 20.0 and beside <= SNAP_BESIDE_PX:
                     reach = max(reach, beside / np.sin(np.radians(angle)) + 2.0)
                 elif angle < PARALLEL_DEG:

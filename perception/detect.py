@@ -6,7 +6,7 @@ import numpy as np
 import numpy.typing as npt
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray
-from unfold_towel.perception.anchored import anchored_segments
+from unfold_towel.perception.anchored import anchored_segments, silhouette_corners
 from unfold_towel.perception.assembly import assemble
 from unfold_towel.perception.evidence import gather_evidence
 from unfold_towel.perception.features import Edge, EdgeKind, Junction, TowelFeatures
@@ -37,10 +37,11 @@ def detect_features(
     evidence = gather_evidence(frame.depth_m, segmentation, params)
     segments = extract_segments(evidence, params)
     grasp = np.asarray(grasp_pixel, dtype=np.float64)
-    corners = [p for s in segments if s.silhouette for p in (s.start, s.end)]
-    anchors = np.array([grasp, *corners]).reshape(-1, 2)
+    ends = [p for s in segments if s.silhouette for p in (s.start, s.end)]
+    anchors = np.array([grasp, *silhouette_corners(segments), *ends]).reshape(-1, 2)
     segments += anchored_segments(evidence, anchors, segments, params)
-    chains, drafts = assemble(segments, segmentation.down_in_image, grasp, params)
+    size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
+    chains, drafts = assemble(segments, segmentation.down_in_image, grasp, size, params)
     depth, mask = frame.depth_m, segmentation.mask
     edges = []
     for chain in chains:
@@ -74,7 +75,7 @@ def detect_features(
         junctions=tuple(junctions),
         grasp_pixel=(float(grasp[0]), float(grasp[1])),
         grasp_point_camera_m=(float(g[0]), float(g[1]), float(g[2])),
-        image_size=(frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels),
+        image_size=size,
         towel_pixels=int(mask.sum()),
     )
 

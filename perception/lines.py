@@ -226,15 +226,15 @@ def _fit(
         return Segment(start, end, True, support, 1.0, 0)
     if length < INNER_MIN_FACTOR * params.min_edge_px:
         return None  # short inner runs are where noise most often lines up
-    mean_step, side = _mean_step(evidence, start, end)
+    step, side = mean_step(evidence, start, end)
     samples = max(length / CORRELATION_PX, 1.0)
     bound = max(params.step_snr * evidence.step_noise / np.sqrt(samples), params.min_step_mm_per_px)
-    if mean_step < bound:
+    if step < bound:
         return None
-    return Segment(start, end, False, support, mean_step / bound, side)
+    return Segment(start, end, False, support, step / bound, side)
 
 
-def _mean_step(evidence: Evidence, start: FloatArray, end: FloatArray) -> tuple[float, int]:
+def mean_step(evidence: Evidence, start: FloatArray, end: FloatArray) -> tuple[float, int]:
     """Mean step gradient across the segment, at the best of three offsets for the whole line.
 
     One offset for the line, not one per sample: a per-sample maximum would lift

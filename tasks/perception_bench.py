@@ -172,16 +172,21 @@ def _wanted_junctions(
 ) -> FloatArray:
     """True junctions that the matching rules can tell apart from a straight edge.
 
-    Asked for: at an end of an edge that is asked for, where two true edges meet
-    at more than the 10 degrees within which one straight edge matches both, and
-    not at the grasp point, which perception reports as such.
+    Asked for: at an end of an edge that is asked for, where another edge that is
+    asked for meets it at more than the 10 degrees within which one straight edge
+    matches both; not at the grasp point, which perception reports as such, and
+    not at the image's border, where the generator cuts edges off.
     """
+    height, width = truth.towel_ab.shape[:2]
+    r = JUNCTION_DISTANCE_PX
     keep = []
     for j in truth.junctions.reshape(-1, 2):
-        if float(np.linalg.norm(j - grasp_pixel)) <= JUNCTION_DISTANCE_PX:
+        if float(np.linalg.norm(j - grasp_pixel)) <= r:
             continue
+        if not (r <= j[0] <= width - 1 - r and r <= j[1] <= height - 1 - r):
+            continue  # edges cut by the image border end there, meeting or not
         ends = [e for e in wanted if min(np.linalg.norm(e.pixels[[0, -1]] - j, axis=1)) <= 3.0]
-        through = [e for e in truth.edges if _distance_to(j, e.pixels) <= 3.0]
+        through = [e for e in wanted if _distance_to(j, e.pixels) <= 3.0]
         if any(
             _angle_deg(_direction(a.pixels), _direction(b.pixels)) > EDGE_ANGLE_DEG
             for a in ends
