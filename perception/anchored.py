@@ -29,6 +29,7 @@ MIN_REFINE_POINTS = 6
 KEEP_ANCHOR_PX = 4.0
 MIN_SUPPORT = 0.5
 KNOWN_ANGLE_DEG = 10.0
+ABSORB_FRACTION = 0.8
 CORNER_MIN_DEG = 20.0
 CORNER_REACH_PX = 22.0
 NEAR_KNOWN_PX = 4.0
@@ -104,6 +105,8 @@ def _as_segment(
         od = other.direction
         if abs(float(d @ od)) < np.cos(np.radians(KNOWN_ANGLE_DEG)):
             continue
+        if not other.silhouette and other.length < ABSORB_FRACTION * length:
+            continue  # a piece of this edge: the ray joins the pieces, assembly drops them
         n = np.array([-od[1], od[0]])
         mid = start + d * length / 2
         if abs(float((mid - other.start) @ n)) <= NEAR_KNOWN_PX:
