@@ -14,13 +14,18 @@ import cv2
 import numpy as np
 from unfold_towel.geometry import FloatArray
 from unfold_towel.perception.evidence import Evidence
-from unfold_towel.perception.lines import CORRELATION_PX, Segment, mean_step
+from unfold_towel.perception.lines import (
+    CORRELATION_PX,
+    Segment,
+    mean_step,
+    principal_direction,
+)
 from unfold_towel.perception.params import PerceptionParams
 
 RAY_STEP_DEG = 1.0
 SAMPLE_PX = 2.0
 MAX_REACH_PX = 320.0
-ANCHOR_Z = 8.0
+ANCHOR_Z = 7.0
 """Sigmas a ray's step must reach: about 10^5 rays and lengths are tried per anchor."""
 SAME_ANCHOR_PX = 8.0
 REFINE_BAND_PX = 3.0
@@ -30,6 +35,7 @@ KEEP_ANCHOR_PX = 4.0
 MIN_SUPPORT = 0.5
 KNOWN_ANGLE_DEG = 10.0
 ABSORB_FRACTION = 0.8
+TIP_SLACK_PX = 4.0
 CORNER_MIN_DEG = 20.0
 CORNER_REACH_PX = 22.0
 NEAR_KNOWN_PX = 4.0
@@ -90,6 +96,40 @@ def anchored_segments(
     return found
 
 
+def interior_ends(segments: list[Segment], params: PerceptionParams) -> list[FloatArray]:
+    """Ends of inner segments away from the silhouette: a flap's tip, where a border too
+    short or weak to be found from elsewhere may start."""
+    reach = params.junction_radius_px + TIP_SLACK_PX
+    silhouette = [s for s in segments if s.silhouette]
+    return [
+        end
+        for segment in segments
+        if not segment.silhouette
+        for end in (segment.start, segment.end)
+        if all(_distance(end, other.start, other.end) > reach for other in silhouette)
+    ]
+
+
+def _verified(
+    evidence: Evidence,
+    start: FloatArray,
+    end: FloatArray,
+    params: PerceptionParams,
+    support: float,
+) -> Segment | None:
+    """A segment whose mean step stands clear of the noise for its length, upper end first."""
+    length = float(np.linalg.norm(end - start))
+    step, side = mean_step(evidence, start, end)
+    samples = max(length / CORRELATION_PX, 1.0)
+    bound = max(params.step_snr * evidence.step_noise / np.sqrt(samples), params.min_step_mm_per_px)
+    if step < bound:
+        return None
+    d = end - start
+    if d[1] < 0 or (d[1] == 0 and d[0] < 0):
+        start, end, side = end, start, -side
+    return Segment(start.copy(), end.copy(), False, support, step / bound, side)
+
+
 def _as_segment(
     evidence: Evidence,
     start: FloatArray,
@@ -113,35 +153,42 @@ def _as_segment(
             return None
         if _distance(start, other.start, other.end) <= SAME_ANCHOR_PX:
             return None  # from the start of a known edge, along it: that edge again
-    refined = _refine(evidence, start, end)
-    if refined is None:
-        return None
-    start, end, support = refined
+    # The ray itself when the ridge pixels follow it; otherwise its refit, for a ray from
+    # an anchor a few pixels off the edge's start, which crosses the edge at a slant.
+    support = _support(evidence, start, end)
     if support < MIN_SUPPORT:
-        return None  # a ray across the grain of the ridge pixels, not along an edge
-    d = (end - start) / max(float(np.linalg.norm(end - start)), 1e-9)
-    length = float(np.linalg.norm(end - start))
-    if length < params.min_edge_px:
-        return None
-    step, side = mean_step(evidence, start, end)
-    samples = max(length / CORRELATION_PX, 1.0)
-    bound = max(params.step_snr * evidence.step_noise / np.sqrt(samples), params.min_step_mm_per_px)
-    if step < bound:
-        return None
-    if d[1] < 0 or (d[1] == 0 and d[0] < 0):
-        start, end, side = end, start, -side
-    return Segment(start.copy(), end.copy(), False, support, step / bound, side)
+        refined = _refine(evidence, start, end)
+        if refined is None:
+            return None
+        start, end, support = refined
+        if support < MIN_SUPPORT or np.linalg.norm(end - start) < params.min_edge_px:
+            return None  # a ray across the grain of the ridge pixels, not along an edge
+    return _verified(evidence, start, end, params, support)
+
+
+def _support(evidence: Evidence, start: FloatArray, end: FloatArray) -> float:
+    """Fraction of a segment's length inside the step search area with an inner ridge
+    pixel right on it (a border close beside the silhouette is partly outside it)."""
+    d = end - start
+    length = float(np.linalg.norm(d))
+    d = d / max(length, 1e-9)
+    s = np.arange(0.0, length, 1.0)
+    p = np.round(start + s[:, None] * d - np.array(evidence.origin)).astype(np.int64)
+    h, w = evidence.inner.shape
+    seen = (p[:, 0] >= 0) & (p[:, 0] < w) & (p[:, 1] >= 0) & (p[:, 1] < h)
+    seen[seen] = evidence.inner[p[seen, 1], p[seen, 0]]
+    rel = evidence.points[~evidence.silhouette] - start
+    along = rel @ d
+    on = (np.abs(rel @ np.array([-d[1], d[0]])) <= REFIT_WIDTH_PX) & (along >= 0) & (along <= length)
+    covered = np.unique(np.round(along[on]).astype(np.int64)).size
+    return min(covered / max(int(seen.sum()), 1), 1.0)
 
 
 def _refine(
     evidence: Evidence, start: FloatArray, end: FloatArray
 ) -> tuple[FloatArray, FloatArray, float] | None:
-    """The ray, refitted to the ridge pixels along it: a ray from an anchor a few pixels
-    off the edge's true start crosses the edge instead of following it.
-
-    The anchor end is kept where the fit passes close to it; the far end is where
-    the ridge pixels stop.
-    """
+    """The ray refitted to the ridge pixels near it: the anchor end is kept where the fit
+    passes close to it; the far end is where the ridge pixels stop."""
     inner = ~evidence.silhouette
     d = (end - start) / max(float(np.linalg.norm(end - start)), 1e-9)
     n = np.array([-d[1], d[0]])
@@ -153,7 +200,7 @@ def _refine(
     if len(pts) < MIN_REFINE_POINTS:
         return None
     mean = pts.mean(axis=0)
-    fd = np.linalg.svd(pts - mean, full_matrices=False)[2][0]
+    fd = principal_direction(pts - mean)
     if fd @ d < 0:
         fd = -fd
     fn = np.array([-fd[1], fd[0]])

@@ -26,6 +26,8 @@ SNAP_REACH_PX = 14.0
 PARALLEL_DEG = 20.0
 SHALLOW_DEG = 5.0
 CORNER_REACH_PX = 22.0
+OVERLAP_FRACTION = 0.8
+COLLINEAR_PX = 4.0
 SNAP_BESIDE_PX = 9.0
 """An end this close beside another edge may be carried on to meet it at a shallow angle."""
 FOLD_RAY_PX = 400.0
@@ -181,7 +183,9 @@ def _snap_ends(chains: list[Chain]) -> None:
                 if hit is None:
                     continue
                 along, point = hit
-                if -SNAP_REACH_PX <= along <= reach and abs(along) < best_reach:
+                # Back as far as forward: two edges overlapping at a shallow angle are cut
+                # where their lines cross.
+                if -reach <= along <= reach and abs(along) < best_reach:
                     best_reach = abs(along)
                     best = point
             if best is not None:
@@ -189,7 +193,11 @@ def _snap_ends(chains: list[Chain]) -> None:
 
 
 def _merge(chains: list[Chain], down: FloatArray, params: PerceptionParams) -> list[Chain]:
-    """Join an edge to one of its class that continues it below, across a gap."""
+    """Join an edge to one that continues it below, across a gap or overlapping it.
+
+    The paper merges same-class edges whose ends meet; here the test is the
+    angle between them, so an edge near a class border is not split by it.
+    """
     chains = sorted(chains, key=lambda c: float(c.upper @ down))
     merged = True
     while merged:
@@ -198,7 +206,12 @@ def _merge(chains: list[Chain], down: FloatArray, params: PerceptionParams) -> l
             for b in chains:
                 if a is b or not _continues(a, b, chains, params):
                     continue
-                a.points = a.points + b.points
+                overlap = float((a.lower - b.upper) @ a.direction)
+                if overlap <= 0.0:
+                    a.points = a.points + b.points
+                elif float((b.lower - a.lower) @ a.direction) > 0.0:
+                    # Two fits of one edge that overlap: one straight edge over both.
+                    a.points = [a.upper, b.lower]
                 a.support = (a.support * a.length + b.support * b.length) / (a.length + b.length)
                 a.strength = min(a.strength, b.strength)
                 a.silhouette = a.silhouette and b.silhouette
@@ -215,13 +228,18 @@ def _continues(a: Chain, b: Chain, chains: list[Chain], params: PerceptionParams
     if a.silhouette != b.silhouette:
         return False
     gap = float(np.linalg.norm(b.upper - a.lower))
-    if gap > params.merge_gap_px or (b.upper - a.lower) @ a.direction < -params.max_gap_px:
+    ahead = float((b.upper - a.lower) @ a.direction)
+    if ahead >= 0.0 and gap > params.merge_gap_px:
+        return False
+    if ahead < 0.0 and -ahead > OVERLAP_FRACTION * min(a.length, b.length):
+        return False  # not a continuation: one lies alongside the other
+    if float((b.upper - a.upper) @ a.direction) < 0.0:
         return False
     if _angle_deg(a.direction, b.direction) > params.merge_angle_deg:
         return False
     # Collinear: b's ends near a's line.
     normal = np.array([-a.direction[1], a.direction[0]])
-    if max(abs((b.upper - a.lower) @ normal), abs((b.lower - a.lower) @ normal)) > 4.0:
+    if max(abs((b.upper - a.lower) @ normal), abs((b.lower - a.lower) @ normal)) > COLLINEAR_PX:
         return False
     # Not across another edge: then the gap is that edge's layer hiding this one.
     for other in chains:

@@ -6,7 +6,11 @@ import numpy as np
 import numpy.typing as npt
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray
-from unfold_towel.perception.anchored import anchored_segments, silhouette_corners
+from unfold_towel.perception.anchored import (
+    anchored_segments,
+    interior_ends,
+    silhouette_corners,
+)
 from unfold_towel.perception.assembly import assemble
 from unfold_towel.perception.evidence import gather_evidence
 from unfold_towel.perception.features import Edge, EdgeKind, Junction, TowelFeatures
@@ -38,8 +42,11 @@ def detect_features(
     segments = extract_segments(evidence, params)
     grasp = np.asarray(grasp_pixel, dtype=np.float64)
     ends = [p for s in segments if s.silhouette for p in (s.start, s.end)]
-    anchors = np.array([grasp, *silhouette_corners(segments), *ends]).reshape(-1, 2)
+    corners = silhouette_corners(segments)
+    anchors = np.array([grasp, *corners, *ends]).reshape(-1, 2)
     segments += anchored_segments(evidence, anchors, segments, params)
+    tips = np.array(interior_ends(segments, params)).reshape(-1, 2)
+    segments += anchored_segments(evidence, tips, segments, params)
     size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
     chains, drafts = assemble(segments, segmentation.down_in_image, grasp, size, params)
     depth, mask = frame.depth_m, segmentation.mask
@@ -88,7 +95,7 @@ def _near_depth(depth: npt.NDArray[np.float32], mask: BoolImage, pixel: FloatArr
             slice(max(v - reach, 0), min(v + reach + 1, h)),
             slice(max(u - reach, 0), min(u + reach + 1, w)),
         )
-        values = depth[window][mask[window] & (depth[window] > 0)]
+        values = np.sort(depth[window][mask[window] & (depth[window] > 0)])
         if values.size:
-            return float(np.percentile(values, NEAR_PERCENTILE))
+            return float(values[int(NEAR_PERCENTILE / 100.0 * (values.size - 1))])
     return float(np.median(depth[mask]))

@@ -21,11 +21,12 @@ Image = npt.NDArray[np.float32]
 
 INNER_MARGIN_PX = 4
 """Steps are not looked for this close to the silhouette, where the smoothing is one-sided."""
-TENSOR_SCALE_PX = 2.0
+TENSOR_SIZE_PX = 5
 RIDGE_NOISE_FACTOR = 2.6
 NOISE_SUBSAMPLE = 3
 """Every third row and column of the inside is plenty for the noise's median."""
 COARSE_TRUNCATE = 2.5
+SLOPE_CELL_PX = 4
 """The coarse blur's kernel reaches this many sigmas; its tails only carry the slope."""
 """Ridge pixels weaker than this many noise sigmas do not vote."""
 
@@ -75,12 +76,12 @@ def gather_evidence(
 
     # Inner steps: the gradient of a difference of Gaussians of depth, on the towel only.
     weight = m.astype(np.float32)
-    d_mm = np.where(m, depth, 0.0).astype(np.float32) * np.float32(1000.0)
+    d_mm = np.where(m, depth, 0.0).astype(np.float32) * np.float32(1000.0)  # 0 off the towel
     fine = _normalized_blur(d_mm, weight, params.inner_scale_px)
-    coarse = _normalized_blur(d_mm, weight, params.background_scale_px)
-    dog = fine - coarse
-    gx = cv2.Sobel(dog, cv2.CV_32F, 1, 0, ksize=3) * np.float32(0.125)
-    gy = cv2.Sobel(dog, cv2.CV_32F, 0, 1, ksize=3) * np.float32(0.125)
+    gx = cv2.Sobel(fine, cv2.CV_32F, 1, 0, ksize=3) * np.float32(0.125)
+    gy = cv2.Sobel(fine, cv2.CV_32F, 0, 1, ksize=3) * np.float32(0.125)
+    gx -= _slope(gx, weight)
+    gy -= _slope(gy, weight)
     inner_size = 2 * INNER_MARGIN_PX + 1
     inner = cv2.erode(m8, np.ones((inner_size, inner_size), np.uint8)) > 0
     magnitude = cv2.magnitude(gx, gy)
@@ -91,9 +92,8 @@ def gather_evidence(
     iv, iu = np.nonzero(ridge)
     # One pixel's gradient direction is as noisy as the step is weak; the structure
     # tensor averages the direction along the edge.
-    jxx = cv2.GaussianBlur(gx * gx, (0, 0), TENSOR_SCALE_PX)[iv, iu]
-    jxy = cv2.GaussianBlur(gx * gy, (0, 0), TENSOR_SCALE_PX)[iv, iu]
-    jyy = cv2.GaussianBlur(gy * gy, (0, 0), TENSOR_SCALE_PX)[iv, iu]
+    tensor = cv2.boxFilter(cv2.merge([gx * gx, gx * gy, gy * gy]), -1, (TENSOR_SIZE_PX,) * 2)
+    jxx, jxy, jyy = tensor[iv, iu].T
     inner_angle = np.mod(0.5 * np.arctan2(2.0 * jxy, jxx - jyy), np.pi)
     inner_weight = np.minimum(magnitude[iv, iu] / (4.0 * noise), 1.0)
 
@@ -112,12 +112,43 @@ def gather_evidence(
     )
 
 
-def _normalized_blur(values: Image, weight: Image, sigma: float) -> Image:
-    """Gaussian smoothing that ignores pixels of zero weight instead of pulling towards 0."""
+def _normalized_blur(weighted: Image, weight: Image, sigma: float) -> Image:
+    """Gaussian smoothing that ignores pixels of zero weight instead of pulling towards 0.
+
+    ``weighted`` holds the values already multiplied by their weight.
+    """
     size = 2 * int(np.ceil(COARSE_TRUNCATE * sigma)) + 1
-    num = cv2.GaussianBlur(values * weight, (size, size), sigma)
+    num = cv2.GaussianBlur(weighted, (size, size), sigma)
     den = cv2.GaussianBlur(weight, (size, size), sigma)
     result: Image = num / np.maximum(den, np.float32(1e-3))
+    return result
+
+
+def _slope(gradient: Image, weight: Image) -> Image:
+    """The surface's own slope under the steps: a median of the gradient over about 20 px.
+
+    A median, unlike the Gaussian of a difference of Gaussians, ignores the thin
+    band of a step, so no echo of a strong step appears beside it.
+    """
+    h, w = gradient.shape
+    size = (max(w // SLOPE_CELL_PX, 1), max(h // SLOPE_CELL_PX, 1))
+    cells = cv2.resize(gradient * weight, size, interpolation=cv2.INTER_AREA)
+    share = cv2.resize(weight, size, interpolation=cv2.INTER_AREA)
+    cells = np.where(share > 0.5, cells / np.maximum(share, 1e-3), 0.0).astype(np.float32)
+    median = cv2.medianBlur(cells, 5)
+    result: Image = cv2.resize(median, (w, h), interpolation=cv2.INTER_LINEAR)
+    return result
+
+
+def _coarse_blur(weighted: Image, weight: Image, sigma: float) -> Image:
+    """The normalized blur at half resolution: it only carries the surface's slope and bend."""
+    h, w = weighted.shape
+    small = _normalized_blur(
+        cv2.resize(weighted, (w // 2, h // 2), interpolation=cv2.INTER_AREA),
+        cv2.resize(weight, (w // 2, h // 2), interpolation=cv2.INTER_AREA),
+        sigma / 2.0,
+    )
+    result: Image = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
     return result
 
 

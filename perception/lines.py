@@ -194,7 +194,7 @@ def _fit(
     """
     pts = xy[members]
     mean = pts.mean(axis=0)
-    d = np.linalg.svd(pts - mean, full_matrices=False)[2][0]
+    d = principal_direction(pts - mean)
     t = (pts - mean) @ d
     lo, hi = float(t.min()) - 1.0, float(t.max()) + 1.0
     for _ in range(REFITS):
@@ -208,7 +208,7 @@ def _fit(
         new_mean = pts.mean(axis=0)
         lo, hi = lo + float((mean - new_mean) @ d), hi + float((mean - new_mean) @ d)
         mean = new_mean
-        d = np.linalg.svd(pts - mean, full_matrices=False)[2][0]
+        d = principal_direction(pts - mean)
     if d[1] < 0 or (d[1] == 0 and d[0] < 0):
         d = -d  # start at the upper end
     t = (pts - mean) @ d
@@ -232,6 +232,15 @@ def _fit(
     if step < bound:
         return None
     return Segment(start, end, False, support, step / bound, side)
+
+
+def principal_direction(centred: FloatArray) -> FloatArray:
+    """The total-least-squares direction of centred points, from their 2x2 scatter."""
+    sxx = float(centred[:, 0] @ centred[:, 0])
+    syy = float(centred[:, 1] @ centred[:, 1])
+    sxy = float(centred[:, 0] @ centred[:, 1])
+    angle = 0.5 * np.arctan2(2.0 * sxy, sxx - syy)
+    return np.array([np.cos(angle), np.sin(angle)])
 
 
 def mean_step(evidence: Evidence, start: FloatArray, end: FloatArray) -> tuple[float, int]:
