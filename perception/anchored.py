@@ -25,7 +25,7 @@ from unfold_towel.perception.params import PerceptionParams
 RAY_STEP_DEG = 1.0
 SAMPLE_PX = 2.0
 MAX_REACH_PX = 320.0
-ANCHOR_Z = 7.0
+ANCHOR_Z = 9.0
 """Sigmas a ray's step must reach: about 10^5 rays and lengths are tried per anchor."""
 SAME_ANCHOR_PX = 8.0
 REFINE_BAND_PX = 3.0

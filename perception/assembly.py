@@ -110,7 +110,7 @@ def assemble(
         j
         for j in _junctions(chains, r)
         # Edges meeting at the grasp point meet at the gripper: that point is known apart.
-        if float(np.linalg.norm(j.pixel - grasp_pixel)) > r
+        if float(np.linalg.norm(j.pixel - grasp_pixel)) > params.grasp_zone_px
         # Edges cut by the image's border end there, whether or not they meet beyond it.
         and r <= j.pixel[0] <= width - 1 - r
         and r <= j.pixel[1] <= height - 1 - r

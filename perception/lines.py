@@ -109,13 +109,12 @@ def extract_segments(evidence: Evidence, params: PerceptionParams) -> list[Segme
         normal = np.array([np.cos(theta), np.sin(theta)])
         found, used = _segments_on_line(evidence, xy, centre, alive, normal, line_rho, params)
         misses = 0 if found else misses + 1
-        if not used.any():
-            # Nothing usable on this line: silence the cell and its neighbours.
-            t_i, r_i = peak // rho_bins, peak % rho_bins
-            for dt in range(-2, 3):
-                row = ((t_i + dt) % THETA_BINS) * rho_bins
-                votes[row + max(r_i - 2, 0) : row + min(r_i + 3, rho_bins)] = 0.0
-            continue
+        # This line is done: silence its cells, so that the points it left alone (they
+        # belong to other edges) can still vote for those.
+        t_i, r_i = peak // rho_bins, peak % rho_bins
+        for dt in range(-2, 3):
+            row = ((t_i + dt) % THETA_BINS) * rho_bins
+            votes[row + max(r_i - 2, 0) : row + min(r_i + 3, rho_bins)] = 0.0
         segments.extend(found)
         alive &= ~used
         gone = np.flatnonzero(used)
@@ -147,7 +146,6 @@ def _segments_on_line(
     near_band = compatible & (np.abs(xy[band] @ normal - rho) <= LINE_WIDTH_PX + 1.0)
     index = band[near_band]
     if len(index) < 4:
-        used[index] = True
         return [], used
     near = np.zeros(len(xy), dtype=bool)
     near[index] = True
@@ -157,7 +155,6 @@ def _segments_on_line(
     index, t = index[order], t[order]
     breaks = np.flatnonzero(np.diff(t) > params.max_gap_px) + 1
     segments: list[Segment] = []
-    used[index] = True  # tried once, never again, accepted or not
     for run in np.split(np.arange(len(index)), breaks):
         members = index[run]
         if t[run[-1]] - t[run[0]] < params.min_edge_px or len(members) < 6:

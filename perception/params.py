@@ -31,6 +31,9 @@ class PerceptionParams:
     """Same-class edges whose ends are this close and collinear are one edge (Sec. II-A)."""
     merge_angle_deg: float = 10.0
     junction_radius_px: float = 8.0
+    grasp_zone_px: float = 16.0
+    """Edges meeting this close to the grasp pixel (4 cm at 1.5 m) meet at the grasp point,
+    inside the fingers: no junction of their own."""
     extend_to_grasp_px: float = 18.0
     """A vertical edge pointing within this of the grasp pixel is extended to it."""
     douglas_peucker_px: float = 2.0

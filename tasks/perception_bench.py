@@ -23,6 +23,9 @@ from unfold_towel.robots.sim.truth import EdgeTruth, FrameTruth
 EDGE_DISTANCE_PX = 5.0
 EDGE_ANGLE_DEG = 10.0
 JUNCTION_DISTANCE_PX = 8.0
+GRASP_ZONE_PX = 16.0
+"""True junctions this close to the grasp pixel (4 cm at 1.5 m) are where edges disappear
+into the fingers: the grasp point, which perception always reports."""
 COVERED_FRACTION = 0.7
 """An edge is found (or correct) when this much of its length agrees."""
 MIN_TRUE_EDGE_PX = 20.0
@@ -98,7 +101,7 @@ def score_frame(features: TowelFeatures, truth: FrameTruth, elapsed_ms: float) -
     found_j = sum(_near_any(j, detected_j, JUNCTION_DISTANCE_PX) for j in wanted_junctions)
     correct_j = sum(
         _near_any(j, all_truth_j, JUNCTION_DISTANCE_PX)
-        or float(np.linalg.norm(j - grasp)) <= JUNCTION_DISTANCE_PX
+        or float(np.linalg.norm(j - grasp)) <= GRASP_ZONE_PX
         for j in detected_j
     )
     return FrameScore(
@@ -181,7 +184,7 @@ def _wanted_junctions(
     r = JUNCTION_DISTANCE_PX
     keep = []
     for j in truth.junctions.reshape(-1, 2):
-        if float(np.linalg.norm(j - grasp_pixel)) <= r:
+        if float(np.linalg.norm(j - grasp_pixel)) <= GRASP_ZONE_PX:
             continue
         if not (r <= j[0] <= width - 1 - r and r <= j[1] <= height - 1 - r):
             continue  # edges cut by the image border end there, meeting or not
