@@ -84,6 +84,9 @@ def gather_evidence(
     gy -= _slope(gy, weight)
     inner_size = 2 * INNER_MARGIN_PX + 1
     inner = cv2.erode(m8, np.ones((inner_size, inner_size), np.uint8)) > 0
+    # Nor in the fingers' reach, where the cut below the gripper biases the smoothing.
+    gu, gv = segmentation.grasp_pixel[0] - u0, segmentation.grasp_pixel[1] - v0
+    cv2.circle(inner.view(np.uint8), (int(round(gu)), int(round(gv))), int(params.grasp_zone_px), 0, -1)
     magnitude = cv2.magnitude(gx, gy)
     inside = magnitude[::NOISE_SUBSAMPLE, ::NOISE_SUBSAMPLE][inner[::NOISE_SUBSAMPLE, ::NOISE_SUBSAMPLE]]
     # The median of a 2-D Gaussian vector's length is 1.177 sigma; steps are too few to matter.

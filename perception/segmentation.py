@@ -39,6 +39,7 @@ class Segmentation:
     """(3,) where gripper A holds the towel, in the optical frame."""
     down_in_image: FloatArray
     """(2,) unit image direction of gravity at the grasp pixel."""
+    grasp_pixel: tuple[float, float]
     box: tuple[slice, slice]
     """Rows and columns that hold the towel and the gripper, with a margin."""
 
@@ -138,6 +139,7 @@ def segment_towel(
         hidden_by=hidden_by,
         grasp_point_camera_m=grasp,
         down_in_image=down_image / np.linalg.norm(down_image),
+        grasp_pixel=(float(gu), float(gv)),
         box=box,
     )
 
