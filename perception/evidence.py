@@ -75,8 +75,9 @@ def gather_evidence(
     border_angle = np.mod(np.arctan2(sy[bv, bu], sx[bv, bu]), np.pi)
 
     # Inner steps: the gradient of a difference of Gaussians of depth, on the towel only.
-    weight = m.astype(np.float32)
-    d_mm = np.where(m, depth, 0.0).astype(np.float32) * np.float32(1000.0)  # 0 off the towel
+    seen = m & (depth > 0)  # the towel's mask spans dropouts that have no depth
+    weight = seen.astype(np.float32)
+    d_mm = np.where(seen, depth, 0.0).astype(np.float32) * np.float32(1000.0)  # 0 elsewhere
     fine = _normalized_blur(d_mm, weight, params.inner_scale_px)
     gx = cv2.Sobel(fine, cv2.CV_32F, 1, 0, ksize=3) * np.float32(0.125)
     gy = cv2.Sobel(fine, cv2.CV_32F, 0, 1, ksize=3) * np.float32(0.125)

@@ -25,6 +25,10 @@ MEDIAN_KERNEL_PX = 5
 COARSE_STEP = 4
 ROI_MARGIN_PX = 8
 OCCLUDER_MARGIN_M = 0.02
+SHADOW_GAP_PX = 4
+"""Strips of missing depth this wide inside the towel are bridged."""
+SHADOW_JOIN_M = 0.2
+SHADOW_JOINS = 3
 """Nearer than the towel around it by this much: something in front, hiding its border."""
 """Smooths the ragged silhouette that edge dropout and flying pixels leave."""
 
@@ -114,10 +118,11 @@ def segment_towel(
         raise PerceptionError(
             f"no towel in view: nothing hangs below the grasp pixel ({gu:.0f}, {gv:.0f})"
         )
-    in_box = (
-        cv2.medianBlur((labels == np.bincount(seed).argmax()).astype(np.uint8), MEDIAN_KERNEL_PX)
-        > 0
-    )
+    towel = _across_shadows(labels, int(np.bincount(seed).argmax()), depth[box])
+    # Holes inside the towel are sensor dropouts (the projector's shadow of a nearer
+    # layer), not background: the towel's surface goes on behind them.
+    filled = _fill_holes(towel)
+    in_box = cv2.medianBlur(filled.astype(np.uint8), MEDIAN_KERNEL_PX) > 0
     count = int(in_box.sum())
     if count < params.min_towel_pixels:
         raise PerceptionError(
@@ -128,7 +133,12 @@ def segment_towel(
     d_box = depth[box]
     towel_depth = np.where(in_box, d_box, np.float32(np.inf)).astype(np.float32)
     local_near = cv2.erode(towel_depth, np.ones((7, 7), np.uint8))
-    nearer = (d_box > 0) & ~in_box & (d_box < local_near - np.float32(OCCLUDER_MARGIN_M))
+    nearer = (
+        (d_box > 0)
+        & ~in_box
+        & np.isfinite(local_near)
+        & (d_box < local_near - np.float32(OCCLUDER_MARGIN_M))
+    )
     mask = np.zeros((h, w), dtype=bool)
     mask[box] = in_box
     hidden_by = np.zeros((h, w), dtype=bool)
@@ -178,6 +188,46 @@ def _components(
     candidate = near_grasp & ~holder & ~_far_side_of_jumps(depth, params.surface_jump_m)
     _, labels = cv2.connectedComponents(candidate.astype(np.uint8), connectivity=4)
     return labels, holder
+
+
+def _across_shadows(
+    labels: npt.NDArray[np.int32], seed: int, depth: npt.NDArray[np.float32]
+) -> BoolImage:
+    """The seed's piece of surface, with the pieces a thin strip of missing depth cuts off.
+
+    A fold's nearer layer shadows the projector's light on the layer behind, and
+    the strip of no reading can cut the towel in two. A piece joins when it
+    touches the towel across such a strip at about the towel's depth there.
+    """
+    towel = labels == seed
+    valid = depth > 0
+    kernel = np.ones((2 * SHADOW_GAP_PX + 1,) * 2, np.uint8)
+    for _ in range(SHADOW_JOINS):
+        reach = cv2.dilate(towel.astype(np.uint8), kernel) > 0
+        touching = np.unique(labels[reach & ~towel & (labels > 0)])
+        joined = False
+        for label in touching:
+            piece = labels == label
+            contact = reach & piece
+            towel_near = towel & (cv2.dilate(contact.astype(np.uint8), kernel) > 0) & valid
+            if not towel_near.any():
+                continue
+            jump = abs(float(np.median(depth[contact])) - float(np.median(depth[towel_near])))
+            if jump <= SHADOW_JOIN_M:
+                towel |= piece
+                joined = True
+        if not joined:
+            break
+    return towel
+
+
+def _fill_holes(mask: BoolImage) -> BoolImage:
+    """The mask with every region it encloses filled in."""
+    outside = np.zeros((mask.shape[0] + 2, mask.shape[1] + 2), np.uint8)
+    outside[1:-1, 1:-1] = mask
+    cv2.floodFill(outside, None, (0, 0), 2)
+    result: BoolImage = outside[1:-1, 1:-1] != 2
+    return result
 
 
 def _far_side_of_jumps(depth: npt.NDArray[np.float32], jump_m: float) -> BoolImage:

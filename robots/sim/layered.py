@@ -31,6 +31,7 @@ from unfold_towel.robots.sim.depth_camera import (
     render_ideal,
     room_view,
 )
+from unfold_towel.robots.sim.edge_truth import edge_junctions
 from unfold_towel.robots.sim.scene import Surface, gripper_mesh
 from unfold_towel.robots.sim.towel import Corner, TowelSpec
 from unfold_towel.robots.sim.truth import (
@@ -44,7 +45,6 @@ from unfold_towel.robots.sim.truth import (
 
 MIN_PIECE_AREA_M2 = 2e-3
 EDGE_SAMPLE_PX = 1.0
-JUNCTION_RADIUS_PX = 3.0
 
 
 @dataclass(frozen=True)
@@ -363,30 +363,6 @@ def _visible_edges(
     return edges
 
 
-def _junctions(edges: list[EdgeTruth]) -> FloatArray:
-    """Ends of visible edges that meet another visible edge, merged when close."""
-    ends: list[FloatArray] = []
-    for i, edge in enumerate(edges):
-        for end in edge.pixels[[0, -1]]:
-            for j, other in enumerate(edges):
-                if (
-                    i != j
-                    and _point_segment_distance(end, other.pixels[0], other.pixels[-1])
-                    <= JUNCTION_RADIUS_PX
-                ):
-                    ends.append(end)
-                    break
-    merged: list[list[FloatArray]] = []
-    for end in ends:
-        for group in merged:
-            if np.linalg.norm(np.mean(group, axis=0) - end) <= 2 * JUNCTION_RADIUS_PX:
-                group.append(end)
-                break
-        else:
-            merged.append([end])
-    return np.array([np.mean(g, axis=0) for g in merged]).reshape(-1, 2)
-
-
 def layered_frame(cell: CellConfig, seed: int) -> SimulatedFrame:
     """One seeded layered towel, rendered with the cell's camera and sensor model."""
     rng = np.random.default_rng(seed)
@@ -433,7 +409,7 @@ def render_layered(
             LayerTruth(polygon_ab=p.towel_ab(p.polygon), rank=p.rank) for p in layered.pieces
         ),
         edges=tuple(edges),
-        junctions=_junctions(edges),
+        junctions=edge_junctions(edges),
         source="layered",
     )
     return SimulatedFrame(frame=frame, truth=truth)

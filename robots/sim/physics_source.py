@@ -6,6 +6,7 @@ import numpy as np
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.cloth import ClothWorld
 from unfold_towel.robots.sim.depth_camera import capture, composite, render_ideal, room_view
+from unfold_towel.robots.sim.edge_truth import edge_junctions, rendered_edges
 from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_towel
 from unfold_towel.robots.sim.scene import SceneMesh, gripper_mesh
 from unfold_towel.robots.sim.towel import Corner, TowelSpec
@@ -72,6 +73,7 @@ def observe(
     towel = world.towel
     vertices = world.vertices()
     corners = vertices[[towel.corner_vertex(Corner(held.value ^ k)) for k in range(4)]]
+    edges = rendered_edges(view, (towel.width_m, towel.height_m), towel.spacing_m, intrinsics)
     truth = FrameTruth(
         towel_size_m=(towel.width_m, towel.height_m),
         held_corner=held.name,
@@ -82,6 +84,8 @@ def observe(
             corners, (towel.width_m, towel.height_m), view.towel_ab, camera_in_base, intrinsics
         ),
         towel_ab=view.towel_ab.astype(np.float32),
+        edges=tuple(edges),
+        junctions=edge_junctions(edges),
         source="physics",
     )
     return SimulatedFrame(frame=frame, truth=truth)
