@@ -34,6 +34,8 @@ MIN_REFINE_POINTS = 6
 KEEP_ANCHOR_PX = 4.0
 MIN_SUPPORT = 0.5
 KNOWN_ANGLE_DEG = 10.0
+ECHO_ANGLE_DEG = 20.0
+ECHO_PX = 5.0
 ABSORB_FRACTION = 0.8
 TIP_SLACK_PX = 4.0
 CORNER_MIN_DEG = 20.0
@@ -46,7 +48,10 @@ def anchored_segments(
     anchors: FloatArray,
     known: list[Segment],
     params: PerceptionParams,
+    min_inside_px: float,
 ) -> list[Segment]:
+    """Rays from each anchor that cross at least ``min_inside_px`` of the step search area
+    with a step well above the noise."""
     gx, gy = evidence.step_gradient
     # One resampling per anchor for all three: gradient u, gradient v, inside.
     stacked = cv2.merge([gx, gy, evidence.inner.astype(np.float32)])
@@ -60,7 +65,7 @@ def anchored_segments(
     t = (np.arange(samples) + 0.5) * SAMPLE_PX
     per_sample = np.float32(SAMPLE_PX / CORRELATION_PX)
     noise = np.float32(evidence.step_noise)
-    min_count = params.min_edge_px / SAMPLE_PX
+    min_count = min_inside_px / SAMPLE_PX
     found: list[Segment] = []
     for anchor in _distinct(anchors):
         # Rays as rows of a polar resampling: row i is the ray at i degrees from +u.
@@ -141,8 +146,19 @@ def _as_segment(
     d = end - start
     length = float(np.linalg.norm(d))
     d = d / length
+    samples = start + np.arange(0.0, length, 1.0)[:, None] * d
     for other in known:
         od = other.direction
+        if (other.silhouette or other.length >= length) and abs(float(d @ od)) >= np.cos(
+            np.radians(ECHO_ANGLE_DEG)
+        ):
+            # Mostly alongside a longer edge, at a small angle: the ray follows that edge
+            # for a while, then leaves it.
+            beside = np.abs((samples - other.start) @ np.array([-od[1], od[0]]))
+            along = (samples - other.start) @ od
+            close = (beside <= ECHO_PX) & (along >= 0.0) & (along <= other.length)
+            if close.mean() >= 0.5:
+                return None
         if abs(float(d @ od)) < np.cos(np.radians(KNOWN_ANGLE_DEG)):
             continue
         if not other.silhouette and other.length < ABSORB_FRACTION * length:

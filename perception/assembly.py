@@ -98,7 +98,7 @@ def assemble(
 ) -> tuple[list[Chain], list[JunctionDraft]]:
     chains = [_chain(s, down) for s in segments]
     chains = _drop_twins(chains)
-    _snap_ends(chains)
+    _snap_ends(chains, grasp_pixel, params.grasp_zone_px)
     chains = _merge(chains, down, params)
     for chain in chains:
         chain.points = _simplify(chain.points, params.douglas_peucker_px)
@@ -153,13 +153,14 @@ def _drop_twins(chains: list[Chain]) -> list[Chain]:
     return kept
 
 
-def _snap_ends(chains: list[Chain]) -> None:
+def _snap_ends(chains: list[Chain], grasp_pixel: FloatArray, grasp_zone_px: float) -> None:
     """Carry each end to where its line meets the edge it runs into, if that is close.
 
     Close means within a few pixels along the edge, or, for an end lying beside
     another edge and meeting it at a shallow angle, as far as the lines take to
     cross: steps are not looked for right beside the silhouette, so folds that
-    reach it at a shallow angle near the held corner stop short of it.
+    reach it at a shallow angle near the held corner stop short of it. An end
+    carried past the grasp point, where the fingers hide how edges meet, stops there.
     """
     for c in chains:
         for which in (0, -1):
@@ -189,6 +190,11 @@ def _snap_ends(chains: list[Chain]) -> None:
                     best_reach = abs(along)
                     best = point
             if best is not None:
+                if (
+                    float(np.linalg.norm(best - grasp_pixel)) <= grasp_zone_px
+                    and float((best - grasp_pixel) @ c.direction) < 0.0
+                ):
+                    best = grasp_pixel.copy()
                 c.points[which] = best
 
 

@@ -41,12 +41,21 @@ def detect_features(
     evidence = gather_evidence(frame.depth_m, segmentation, params)
     segments = extract_segments(evidence, params)
     grasp = np.asarray(grasp_pixel, dtype=np.float64)
+    # Borders start at the grasp point, at corners of the silhouette, or at a flap's tip.
+    # Under the fingers the cloth crumples: borders from the grasp point must be long.
+    shortest = params.min_edge_px
+    segments += anchored_segments(evidence, grasp[None], segments, params, 2 * shortest)
     ends = [p for s in segments if s.silhouette for p in (s.start, s.end)]
-    corners = silhouette_corners(segments)
-    anchors = np.array([grasp, *corners, *ends]).reshape(-1, 2)
-    segments += anchored_segments(evidence, anchors, segments, params)
+    corners = np.array(
+        [
+            p
+            for p in (*silhouette_corners(segments), *ends)
+            if np.linalg.norm(p - grasp) > params.grasp_zone_px  # those are the grasp point
+        ]
+    ).reshape(-1, 2)
+    segments += anchored_segments(evidence, corners, segments, params, shortest)
     tips = np.array(interior_ends(segments, params)).reshape(-1, 2)
-    segments += anchored_segments(evidence, tips, segments, params)
+    segments += anchored_segments(evidence, tips, segments, params, shortest)
     size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
     chains, drafts = assemble(segments, segmentation.down_in_image, grasp, size, params)
     depth, mask = frame.depth_m, segmentation.mask

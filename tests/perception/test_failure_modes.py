@@ -1,0 +1,128 @@
+"""The seed paper's detector failure modes (Section II-A), each provoked on generated frames.
+
+The paper names four: a missing edge, an edge split in two that creates a
+false junction, a small spurious edge next to a big one, a missing junction.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import cv2
+import numpy as np
+import pytest
+from unfold_towel.configs.cell import CellConfig
+from unfold_towel.perception.assembly import assemble
+from unfold_towel.perception.lines import Segment
+from unfold_towel.perception.params import PerceptionParams
+from unfold_towel.robots.sim.layered import layered_frame, random_layered_towel, render_layered
+from unfold_towel.robots.sim.truth import SimulatedFrame
+from unfold_towel.tasks.perception_bench import score_frame
+
+from tests.perception.conftest import Detect
+
+
+def _thin_flap(config: CellConfig, seed: int) -> SimulatedFrame:
+    """A towel with one flap lying 4 mm in front: the generator's weakest step."""
+    rng = np.random.default_rng(seed)
+    towel = dataclasses.replace(random_layered_towel(config, rng), gap_m=0.004)
+    assert len(towel.pieces) == 2
+    return render_layered(config, towel, rng)
+
+
+def _punched(simulated: SimulatedFrame, centre: np.ndarray, radius: int) -> SimulatedFrame:
+    """The frame with the sensor's reading lost in a disc, as dropout does."""
+    depth = simulated.frame.depth_m.copy()
+    cv2.circle(depth, (int(centre[0]), int(centre[1])), radius, 0.0, -1)
+    frame = dataclasses.replace(simulated.frame, depth_m=depth)
+    return dataclasses.replace(simulated, frame=frame)
+
+
+@pytest.mark.parametrize("seed", [14, 20, 38])
+def test_missing_edge_a_flap_4_mm_in_front_is_found(
+    config: CellConfig, detect: Detect, seed: int
+) -> None:
+    """At 1.5 m the sensor's depth noise is about the flap's 4 mm; summed along the
+    border from where it must start, the step stands clear."""
+    simulated = _thin_flap(config, seed)
+    features = detect(simulated.frame)
+    score = score_frame(features, simulated.truth, 0.0)
+    assert score.found_edges == score.true_edges
+    assert sum(not e.silhouette for e in features.edges) == 2
+    assert score.all_correct
+
+
+@pytest.mark.parametrize(("seed", "which"), [(0, "silhouette"), (14, "inner")])
+def test_split_edge_a_hole_across_an_edge_makes_no_junction(
+    config: CellConfig, detect: Detect, seed: int, which: str
+) -> None:
+    simulated = _thin_flap(config, seed) if which == "inner" else layered_frame(config, seed)
+    longest = max(
+        (e for e in detect(simulated.frame).edges if e.silhouette == (which == "silhouette")),
+        key=lambda e: e.length_px,
+    )
+    middle = (longest.upper + longest.lower) / 2
+    punched = _punched(simulated, middle, 6)
+    features = detect(punched.frame)
+    score = score_frame(features, punched.truth, 0.0)
+    assert score.found_edges == score.true_edges
+    assert score.correct_edges == score.detected_edges
+    assert score.correct_junctions == score.detected_junctions
+    assert all(np.linalg.norm(np.subtract(j.pixel, middle)) > 20 for j in features.junctions)
+
+
+def test_small_spurious_edge_no_echo_beside_a_strong_step(
+    config: CellConfig, detect: Detect
+) -> None:
+    """A flap 1 cm in front: a difference-of-Gaussians step filter rings beside such a
+    step and the ring passes for a second, weaker edge a few pixels away."""
+    rng = np.random.default_rng(20)
+    towel = dataclasses.replace(random_layered_towel(config, rng), gap_m=0.01)
+    simulated = render_layered(config, towel, rng)
+    features = detect(simulated.frame)
+    assert score_frame(features, simulated.truth, 0.0).all_correct
+    for i, a in enumerate(features.edges):
+        for b in features.edges[i + 1 :]:
+            da, db = a.lower - a.upper, b.lower - b.upper
+            cos = abs(float(da @ db)) / (np.linalg.norm(da) * np.linalg.norm(db))
+            if cos > np.cos(np.radians(10)):
+                gaps = [_distance(p, a.upper, a.lower) for p in (b.upper, b.lower)]
+                assert max(gaps) > 8.0, "two edges lie side by side"
+
+
+def test_small_spurious_edge_a_short_twin_is_dropped() -> None:
+    big = Segment(np.array([100.0, 100.0]), np.array([160.0, 200.0]), True, 1.0, 1.0, 0)
+    twin = Segment(np.array([124.0, 137.0]), np.array([139.0, 162.0]), False, 0.8, 1.5, 1)
+    chains, _ = assemble(
+        [big, twin], np.array([0.0, 1.0]), np.array([320.0, 90.0]), (640, 480),
+        PerceptionParams(),
+    )
+    assert len(chains) == 1 and chains[0].silhouette
+
+
+def test_missing_junction_a_corner_lost_to_dropout_is_still_found(
+    config: CellConfig, detect: Detect
+) -> None:
+    simulated = layered_frame(config, 0)
+    corner = np.array(next(c for c in simulated.truth.corners if c.name == "opposite").pixel)
+    punched = _punched(simulated, corner, 7)
+    features = detect(punched.frame)
+    nearest = min(np.linalg.norm(np.subtract(j.pixel, corner)) for j in features.junctions)
+    assert nearest <= 8.0
+    assert score_frame(features, punched.truth, 0.0).all_correct
+
+
+def test_missing_junction_a_fold_meeting_the_outline_at_a_shallow_angle(
+    config: CellConfig, detect: Detect
+) -> None:
+    """Seed 26: a fold from the held corner reaches the outline at a few degrees;
+    steps are not searched right beside the silhouette, so its end is carried on."""
+    simulated = layered_frame(config, 26)
+    score = score_frame(detect(simulated.frame), simulated.truth, 0.0)
+    assert score.found_junctions == score.true_junctions
+
+
+def _distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    ab = b - a
+    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * ab)))

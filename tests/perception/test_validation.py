@@ -1,0 +1,81 @@
+"""Bad depth input is refused with a one-line PerceptionError that says what is wrong."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+
+import numpy as np
+import pytest
+from unfold_towel.configs.cell import CellConfig
+from unfold_towel.errors import PerceptionError
+from unfold_towel.frame import DepthFrame
+from unfold_towel.perception.detect import detect_features
+from unfold_towel.robots.sim.depth_camera import capture
+from unfold_towel.robots.sim.layered import layered_frame, static_view
+from unfold_towel.tasks.perception_bench import grasp_from_cell
+
+
+
+@pytest.fixture(scope="module")
+def grasp(config: CellConfig) -> tuple[float, float]:
+    pixel, _ = grasp_from_cell(config, config.camera.pose_in_base.matrix)
+    return (float(pixel[0]), float(pixel[1]))
+
+
+def _with_depth(frame: DepthFrame, depth: np.ndarray) -> DepthFrame:
+    return dataclasses.replace(frame, depth_m=depth)
+
+
+@pytest.fixture(scope="module")
+def frame(config: CellConfig) -> DepthFrame:
+    return layered_frame(config, 3).frame
+
+
+@pytest.mark.parametrize(
+    ("make", "message"),
+    [
+        (lambda d: np.zeros_like(d), "depth image is empty"),
+        (lambda d: np.where(d > 2.0, np.nan, d).astype(np.float32), "NaN"),
+        (lambda d: d.astype(np.float64), "must be float32"),
+        (lambda d: -d, "negative"),
+    ],
+    ids=["all-zero", "nan", "float64", "negative"],
+)
+def test_bad_depth_is_named(
+    frame: DepthFrame,
+    grasp: tuple[float, float],
+    make: Callable[[np.ndarray], np.ndarray],
+    message: str,
+) -> None:
+    with pytest.raises(PerceptionError, match=message):
+        detect_features(_with_depth(frame, make(frame.depth_m)), grasp)
+
+
+def test_a_frame_whose_shape_does_not_match_its_camera_cannot_exist(frame: DepthFrame) -> None:
+    with pytest.raises(PerceptionError, match="320x240 pixels but the intrinsics describe 640x480"):
+        _with_depth(frame, frame.depth_m[::2, ::2].copy())
+
+
+@pytest.mark.parametrize("grasp", [(-1.0, 100.0), (320.0, 480.0), (float("nan"), 10.0)])
+def test_grasp_pixel_outside_the_image(frame: DepthFrame, grasp: tuple[float, float]) -> None:
+    with pytest.raises(PerceptionError, match="grasp pixel"):
+        detect_features(frame, grasp)
+
+
+def test_no_towel_in_view(config: CellConfig, grasp: tuple[float, float]) -> None:
+    """The room and the closed gripper, as the sensor sees them, with nothing held."""
+    view = static_view(config)
+    camera = config.camera
+    empty = capture(
+        view.depth_m,
+        view.incidence_cos,
+        camera.camera_info.intrinsics,
+        camera.pose_in_base.matrix,
+        camera.sensor,
+        np.random.default_rng(0),
+        camera.frame_id,
+        0.0,
+    )
+    with pytest.raises(PerceptionError, match="no towel in view"):
+        detect_features(empty, grasp)
