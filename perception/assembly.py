@@ -27,6 +27,7 @@ PARALLEL_DEG = 20.0
 SHALLOW_DEG = 5.0
 CORNER_REACH_PX = 22.0
 OVERLAP_FRACTION = 0.8
+ISOLATED_MIN_FACTOR = 4.0
 COLLINEAR_PX = 4.0
 SNAP_BESIDE_PX = 9.0
 """An end this close beside another edge may be carried on to meet it at a shallow angle."""
@@ -96,7 +97,7 @@ def assemble(
     image_size: tuple[int, int],
     params: PerceptionParams,
 ) -> tuple[list[Chain], list[JunctionDraft]]:
-    chains = [_chain(s, down) for s in segments]
+    chains = [_chain(s, down) for s in _connected(segments, params)]
     chains = _drop_twins(chains)
     _snap_ends(chains, grasp_pixel, params.grasp_zone_px)
     chains = _merge(chains, down, params)
@@ -118,6 +119,40 @@ def assemble(
     _extend_to_grasp(chains, junctions, grasp_pixel, params)
     _mark_folds(chains)
     return chains, junctions
+
+
+def _connected(segments: list[Segment], params: PerceptionParams) -> list[Segment]:
+    """Drop short inner segments that touch nothing at either end.
+
+    A layer's border runs from junction to junction; a short step floating in
+    the middle of a layer is noise that lined up, the more likely as the search
+    tries every line in the frame.
+    """
+    reach = params.junction_radius_px + SNAP_REACH_PX
+    kept = []
+    for s in segments:
+        if not s.silhouette and s.length < ISOLATED_MIN_FACTOR * params.min_edge_px:
+            touching = any(
+                other is not s
+                and (
+                    min(_point_segment_distance(p, other.start, other.end) for p in (s.start, s.end))
+                    <= reach
+                    or _in_line(s, other)  # a piece of an edge split by a dropout
+                )
+                for other in segments
+            )
+            if not touching:
+                continue
+        kept.append(s)
+    return kept
+
+
+def _in_line(a: Segment, b: Segment) -> bool:
+    """Whether b lies on a's line, at a's angle, within the collinearity tolerance."""
+    if _angle_deg(a.direction, b.direction) > PARALLEL_DEG / 2:
+        return False
+    n = np.array([-a.direction[1], a.direction[0]])
+    return max(abs(float((p - a.start) @ n)) for p in (b.start, b.end)) <= COLLINEAR_PX
 
 
 def _chain(segment: Segment, down: FloatArray) -> Chain:
@@ -159,8 +194,8 @@ def _snap_ends(chains: list[Chain], grasp_pixel: FloatArray, grasp_zone_px: floa
     Close means within a few pixels along the edge, or, for an end lying beside
     another edge and meeting it at a shallow angle, as far as the lines take to
     cross: steps are not looked for right beside the silhouette, so folds that
-    reach it at a shallow angle near the held corner stop short of it. An end
-    carried past the grasp point, where the fingers hide how edges meet, stops there.
+    reach it at a shallow angle near the held corner stop short of it. No end is
+    carried past the grasp point, into the fingers.
     """
     for c in chains:
         for which in (0, -1):
@@ -184,17 +219,17 @@ def _snap_ends(chains: list[Chain], grasp_pixel: FloatArray, grasp_zone_px: floa
                 if hit is None:
                     continue
                 along, point = hit
+                if (
+                    float(np.linalg.norm(point - grasp_pixel)) <= grasp_zone_px
+                    and float((point - grasp_pixel) @ c.direction) < 0.0
+                ):
+                    continue  # past the grasp point, inside the fingers
                 # Back as far as forward: two edges overlapping at a shallow angle are cut
                 # where their lines cross.
                 if -reach <= along <= reach and abs(along) < best_reach:
                     best_reach = abs(along)
                     best = point
             if best is not None:
-                if (
-                    float(np.linalg.norm(best - grasp_pixel)) <= grasp_zone_px
-                    and float((best - grasp_pixel) @ c.direction) < 0.0
-                ):
-                    best = grasp_pixel.copy()
                 c.points[which] = best
 
 

@@ -27,7 +27,7 @@ class PerceptionParams:
     min_edge_px: float = 14.0
     max_gap_px: float = 9.0
     """Evidence gaps bridged while following one edge."""
-    merge_gap_px: float = 30.0
+    merge_gap_px: float = 50.0
     """Same-class edges whose ends are this close and collinear are one edge (Sec. II-A)."""
     merge_angle_deg: float = 10.0
     junction_radius_px: float = 8.0
