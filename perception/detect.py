@@ -8,6 +8,7 @@ from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray
 from unfold_towel.perception.anchored import (
     anchored_segments,
+    extend_free_ends,
     interior_ends,
     silhouette_corners,
 )
@@ -56,6 +57,7 @@ def detect_features(
     segments += anchored_segments(evidence, corners, segments, params, shortest)
     tips = np.array(interior_ends(segments, params)).reshape(-1, 2)
     segments += anchored_segments(evidence, tips, segments, params, shortest)
+    segments = extend_free_ends(evidence, segments, params)
     size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
     chains, drafts = assemble(segments, segmentation.down_in_image, grasp, size, params)
     depth, mask = frame.depth_m, segmentation.mask
