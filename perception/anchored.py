@@ -142,6 +142,8 @@ def _first_hit(
     """The nearest crossing of the ray with a segment: (distance, point)."""
     best: tuple[float, FloatArray] | None = None
     for other in segments:
+        if abs(float(other.direction @ direction)) > np.cos(np.radians(ECHO_ANGLE_DEG)):
+            continue  # one in line is this edge's continuation: merging joins those
         ab = other.end - other.start
         denom = direction[0] * ab[1] - direction[1] * ab[0]
         if abs(denom) < 1e-9:

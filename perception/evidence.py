@@ -1,9 +1,11 @@
 """Edge evidence from 3D: the silhouette, and steps between layers inside it.
 
 A layer lying on another is a few millimetres nearer the camera, about the
-sensor's own noise at 1.5 m. A difference of Gaussians removes the surface's
-slope and bend, its gradient peaks on the steps, and what one pixel cannot
-show, the mean along a line can: lines.py verifies every inner edge that way.
+sensor's own noise at 1.5 m. The gradient of the lightly smoothed depth,
+less the surface's own slope (a median over about 20 px, which a thin step
+does not move), peaks on the steps and nowhere beside them; what one pixel
+cannot show, the mean along a line can: lines.py and anchored.py verify
+every inner edge that way.
 """
 
 from __future__ import annotations
@@ -23,12 +25,13 @@ INNER_MARGIN_PX = 4
 """Steps are not looked for this close to the silhouette, where the smoothing is one-sided."""
 TENSOR_SIZE_PX = 5
 RIDGE_NOISE_FACTOR = 2.6
+"""Ridge pixels weaker than this many noise sigmas do not vote."""
 NOISE_SUBSAMPLE = 3
 """Every third row and column of the inside is plenty for the noise's median."""
-COARSE_TRUNCATE = 2.5
+MIN_BLUR_WEIGHT = 0.3
+"""Deep inside a dropout the smoothed depth is a guess: no step is looked for there."""
 SLOPE_CELL_PX = 4
-"""The coarse blur's kernel reaches this many sigmas; its tails only carry the slope."""
-"""Ridge pixels weaker than this many noise sigmas do not vote."""
+"""The slope is taken on cells of 4x4 pixels, 5x5 cells at a time."""
 
 
 @dataclass(frozen=True)
@@ -74,17 +77,18 @@ def gather_evidence(
     bv, bu = np.nonzero(border)
     border_angle = np.mod(np.arctan2(sy[bv, bu], sx[bv, bu]), np.pi)
 
-    # Inner steps: the gradient of a difference of Gaussians of depth, on the towel only.
+    # Inner steps: the gradient of the smoothed depth less the surface's own slope.
     seen = m & (depth > 0)  # the towel's mask spans dropouts that have no depth
     weight = seen.astype(np.float32)
     d_mm = np.where(seen, depth, 0.0).astype(np.float32) * np.float32(1000.0)  # 0 elsewhere
-    fine = _normalized_blur(d_mm, weight, params.inner_scale_px)
+    fine, supported = _normalized_blur(d_mm, weight, params.inner_scale_px)
     gx = cv2.Sobel(fine, cv2.CV_32F, 1, 0, ksize=3) * np.float32(0.125)
     gy = cv2.Sobel(fine, cv2.CV_32F, 0, 1, ksize=3) * np.float32(0.125)
     gx -= _slope(gx, weight)
     gy -= _slope(gy, weight)
     inner_size = 2 * INNER_MARGIN_PX + 1
     inner = cv2.erode(m8, np.ones((inner_size, inner_size), np.uint8)) > 0
+    inner &= cv2.erode(supported.astype(np.uint8), kernel3) > 0
     # Nor in the fingers' reach, where the cut below the gripper biases the smoothing.
     gu, gv = segmentation.grasp_pixel[0] - u0, segmentation.grasp_pixel[1] - v0
     cv2.circle(inner.view(np.uint8), (int(round(gu)), int(round(gv))), int(params.grasp_zone_px), 0, -1)
@@ -116,16 +120,18 @@ def gather_evidence(
     )
 
 
-def _normalized_blur(weighted: Image, weight: Image, sigma: float) -> Image:
-    """Gaussian smoothing that ignores pixels of zero weight instead of pulling towards 0.
+def _normalized_blur(
+    weighted: Image, weight: Image, sigma: float
+) -> tuple[Image, BoolImage]:
+    """Gaussian smoothing that ignores pixels of zero weight instead of pulling towards 0,
+    and where enough weight was near for the result to mean anything.
 
     ``weighted`` holds the values already multiplied by their weight.
     """
-    size = 2 * int(np.ceil(COARSE_TRUNCATE * sigma)) + 1
-    num = cv2.GaussianBlur(weighted, (size, size), sigma)
-    den = cv2.GaussianBlur(weight, (size, size), sigma)
+    num = cv2.GaussianBlur(weighted, (0, 0), sigma)
+    den = cv2.GaussianBlur(weight, (0, 0), sigma)
     result: Image = num / np.maximum(den, np.float32(1e-3))
-    return result
+    return result, den >= MIN_BLUR_WEIGHT
 
 
 def _slope(gradient: Image, weight: Image) -> Image:
@@ -141,18 +147,6 @@ def _slope(gradient: Image, weight: Image) -> Image:
     cells = np.where(share > 0.5, cells / np.maximum(share, 1e-3), 0.0).astype(np.float32)
     median = cv2.medianBlur(cells, 5)
     result: Image = cv2.resize(median, (w, h), interpolation=cv2.INTER_LINEAR)
-    return result
-
-
-def _coarse_blur(weighted: Image, weight: Image, sigma: float) -> Image:
-    """The normalized blur at half resolution: it only carries the surface's slope and bend."""
-    h, w = weighted.shape
-    small = _normalized_blur(
-        cv2.resize(weighted, (w // 2, h // 2), interpolation=cv2.INTER_AREA),
-        cv2.resize(weight, (w // 2, h // 2), interpolation=cv2.INTER_AREA),
-        sigma / 2.0,
-    )
-    result: Image = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
     return result
 
 

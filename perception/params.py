@@ -18,8 +18,6 @@ class PerceptionParams:
     min_towel_pixels: int = 300
     inner_scale_px: float = 1.5
     """Smoothing of the depth before looking for layer steps."""
-    background_scale_px: float = 5.0
-    """Scale of the surface's own slope and bend, removed before looking for steps."""
     step_snr: float = 6.0
     """How far above the noise a layer step's mean strength along its line must be."""
     min_step_mm_per_px: float = 0.25
