@@ -63,8 +63,8 @@ def anchored_segments(
     directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     nx = (-directions[:, 1:]).astype(np.float32)
     ny = directions[:, :1].astype(np.float32)
-    samples = int(MAX_REACH_PX / SAMPLE_PX)
-    t = (np.arange(samples) + 0.5) * SAMPLE_PX
+    h, w = gx.shape
+    box_corners = np.array([[0.0, 0.0], [w, 0.0], [0.0, h], [w, h]])
     per_sample = np.float32(SAMPLE_PX / CORRELATION_PX)
     noise = np.float32(evidence.step_noise)
     min_count = min_inside_px / SAMPLE_PX
@@ -72,10 +72,12 @@ def anchored_segments(
     for anchor in _distinct(anchors):
         # Rays as rows of a polar resampling: row i is the ray at i degrees from +u.
         centre = (float(anchor[0] - origin[0]), float(anchor[1] - origin[1]))
-
+        # As far as the towel's box reaches from here, no farther.
+        reach = min(float(np.max(np.linalg.norm(box_corners - centre, axis=1))), MAX_REACH_PX)
+        samples = max(int(reach / SAMPLE_PX), 2)
+        t = (np.arange(samples) + 0.5) * (reach / samples)
         polar = cv2.warpPolar(
-            stacked, (samples, rays), centre, MAX_REACH_PX,
-            cv2.INTER_NEAREST | cv2.WARP_FILL_OUTLIERS,
+            stacked, (samples, rays), centre, reach, cv2.INTER_NEAREST | cv2.WARP_FILL_OUTLIERS
         )
         inside = polar[..., 2] > 0.5
         # Only rays that cross enough of the towel's inside are summed.

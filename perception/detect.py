@@ -7,6 +7,7 @@ import numpy.typing as npt
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray
 from unfold_towel.perception.anchored import (
+    CORNER_REACH_PX,
     anchored_segments,
     extend_free_ends,
     interior_ends,
@@ -46,11 +47,19 @@ def detect_features(
     # Under the fingers the cloth crumples: borders from the grasp point must be long.
     shortest = params.min_edge_px
     segments += anchored_segments(evidence, grasp[None], segments, params, 2 * shortest)
-    ends = [p for s in segments if s.silhouette for p in (s.start, s.end)]
+    corners = silhouette_corners(segments)
+    # Ends of silhouette segments that no corner explains: an edge may start there too.
+    ends = [
+        p
+        for s in segments
+        if s.silhouette
+        for p in (s.start, s.end)
+        if all(np.linalg.norm(p - c) > CORNER_REACH_PX for c in corners)
+    ]
     corners = np.array(
         [
             p
-            for p in (*silhouette_corners(segments), *ends)
+            for p in (*corners, *ends)
             if np.linalg.norm(p - grasp) > params.grasp_zone_px  # those are the grasp point
         ]
     ).reshape(-1, 2)

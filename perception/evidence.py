@@ -84,8 +84,9 @@ def gather_evidence(
     fine, supported = _normalized_blur(d_mm, weight, params.inner_scale_px)
     gx = cv2.Sobel(fine, cv2.CV_32F, 1, 0, ksize=3) * np.float32(0.125)
     gy = cv2.Sobel(fine, cv2.CV_32F, 0, 1, ksize=3) * np.float32(0.125)
-    gx -= _slope(gx, weight)
-    gy -= _slope(gy, weight)
+    slope = _slope(gx, gy, weight)
+    gx -= slope[..., 0]
+    gy -= slope[..., 1]
     inner_size = 2 * INNER_MARGIN_PX + 1
     inner = cv2.erode(m8, np.ones((inner_size, inner_size), np.uint8)) > 0
     inner &= cv2.erode(supported.astype(np.uint8), kernel3) > 0
@@ -134,18 +135,20 @@ def _normalized_blur(
     return result, den >= MIN_BLUR_WEIGHT
 
 
-def _slope(gradient: Image, weight: Image) -> Image:
-    """The surface's own slope under the steps: a median of the gradient over about 20 px.
+def _slope(gx: Image, gy: Image, weight: Image) -> Image:
+    """The surface's own slope under the steps: a median of the gradient over about 20 px,
+    as (h, w, 2) for u and v.
 
-    A median, unlike the Gaussian of a difference of Gaussians, ignores the thin
-    band of a step, so no echo of a strong step appears beside it.
+    A median, unlike a Gaussian, ignores the thin band of a step, so no echo of
+    a strong step appears beside it.
     """
-    h, w = gradient.shape
+    h, w = gx.shape
     size = (max(w // SLOPE_CELL_PX, 1), max(h // SLOPE_CELL_PX, 1))
-    cells = cv2.resize(gradient * weight, size, interpolation=cv2.INTER_AREA)
-    share = cv2.resize(weight, size, interpolation=cv2.INTER_AREA)
-    cells = np.where(share > 0.5, cells / np.maximum(share, 1e-3), 0.0).astype(np.float32)
-    median = cv2.medianBlur(cells, 5)
+    stacked = cv2.merge([gx * weight, gy * weight, weight])
+    cells = cv2.resize(stacked, size, interpolation=cv2.INTER_AREA)
+    share = cells[..., 2:]
+    cells[..., :2] = np.where(share > 0.5, cells[..., :2] / np.maximum(share, 1e-3), 0.0)
+    median = cv2.medianBlur(cells, 5)[..., :2]
     result: Image = cv2.resize(median, (w, h), interpolation=cv2.INTER_LINEAR)
     return result
 

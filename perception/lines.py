@@ -35,7 +35,7 @@ REFIT_WIDTH_PX = 1.5
 REFITS = 2
 MAX_LINES = 40
 MIN_VOTES = 12.0
-MAX_MISSES = 8
+MAX_MISSES = 3
 """Peaks in a row that give no segment before the search stops: past the edges, only noise."""
 CORRELATION_PX = 3.0
 """Step-gradient samples closer than this along a line are not independent."""

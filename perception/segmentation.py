@@ -29,6 +29,7 @@ SHADOW_GAP_PX = 4
 """Strips of missing depth this wide inside the towel are bridged."""
 SHADOW_JOIN_M = 0.2
 SHADOW_JOINS = 3
+SHADOW_MIN_PIECE_PX = 50
 """Nearer than the towel around it by this much: something in front, hiding its border."""
 """Smooths the ragged silhouette that edge dropout and flying pixels leave."""
 
@@ -177,13 +178,17 @@ def _components(
         vs = np.arange(box[0].start, box[0].stop, dtype=np.float32)
     xs = ((us - np.float32(k.cx_in_pixels)) / np.float32(k.fx_in_pixels))[None]
     ys = ((vs - np.float32(k.cy_in_pixels)) / np.float32(k.fy_in_pixels))[:, None]
-    g = grasp.astype(np.float32)
-    dz = depth - g[2]
-    dx = xs * depth - g[0]
-    dy = ys * depth - g[1]
-    below = dx * np.float32(down_camera[0]) + dy * np.float32(down_camera[1])
-    below += dz * np.float32(down_camera[2])
-    near_grasp = (depth > 0) & (dx * dx + dy * dy + dz * dz <= np.float32(params.max_reach_m**2))
+    # A pixel's point is depth * ray; its height below the grasp point is linear in depth.
+    down = down_camera.astype(np.float32)
+    ray_down = xs * down[0] + ys * down[1] + down[2]
+    below = ray_down * depth - np.float32(grasp @ down_camera)
+    near_grasp = depth > 0
+    if box is None:
+        # Only the coarse pass needs the reach: the fine box already holds just the towel.
+        ray_sq = xs * xs + ys * ys + np.float32(1.0)
+        ray_grasp = xs * np.float32(grasp[0]) + ys * np.float32(grasp[1]) + np.float32(grasp[2])
+        distance_sq = (ray_sq * depth - 2 * ray_grasp) * depth + np.float32(grasp @ grasp)
+        near_grasp &= distance_sq <= np.float32(params.max_reach_m**2)
     holder = near_grasp & (below < np.float32(params.gripper_clearance_m))
     candidate = near_grasp & ~holder & ~_far_side_of_jumps(depth, params.surface_jump_m)
     _, labels = cv2.connectedComponents(candidate.astype(np.uint8), connectivity=4)
@@ -202,9 +207,11 @@ def _across_shadows(
     towel = labels == seed
     valid = depth > 0
     kernel = np.ones((2 * SHADOW_GAP_PX + 1,) * 2, np.uint8)
+    sizes = np.bincount(labels.ravel())
     for _ in range(SHADOW_JOINS):
         reach = cv2.dilate(towel.astype(np.uint8), kernel) > 0
         touching = np.unique(labels[reach & ~towel & (labels > 0)])
+        touching = touching[sizes[touching] >= SHADOW_MIN_PIECE_PX]  # not flying pixels
         joined = False
         for label in touching:
             piece = labels == label
