@@ -109,7 +109,7 @@ def assemble(
     r = params.junction_radius_px
     junctions = [
         j
-        for j in _junctions(chains, r)
+        for j in _junctions(chains, r, grasp_pixel, params)
         # Edges meeting at the grasp point meet at the gripper: that point is known apart.
         if float(np.linalg.norm(j.pixel - grasp_pixel)) > params.grasp_zone_px
         # Edges cut by the image's border end there, whether or not they meet beyond it.
@@ -291,11 +291,19 @@ def _continues(a: Chain, b: Chain, chains: list[Chain], params: PerceptionParams
     return True
 
 
-def _junctions(chains: list[Chain], radius: float) -> list[JunctionDraft]:
-    """The paper's rules: ends near ends (corners) and ends near another edge (T)."""
+def _junctions(
+    chains: list[Chain], radius: float, grasp_pixel: FloatArray, params: PerceptionParams
+) -> list[JunctionDraft]:
+    """The paper's rules: ends near ends (corners) and ends near another edge (T).
+
+    An inner edge's upper end at the rim of the grasp zone, pointing at the grasp
+    point, ends there because steps are not looked for inside the zone: it meets
+    the others at the grasp point, not where it stops.
+    """
     candidates: list[tuple[FloatArray, set[int]]] = []
     for i, c in enumerate(chains):
-        for end in (c.upper, c.lower):
+        ends = [c.lower] if _cut_by_grasp_zone(c, grasp_pixel, params) else [c.upper, c.lower]
+        for end in ends:
             for j, other in enumerate(chains):
                 if j == i:
                     continue
@@ -317,6 +325,16 @@ def _junctions(chains: list[Chain], radius: float) -> list[JunctionDraft]:
     return [
         JunctionDraft(np.mean(points, axis=0), tuple(sorted(edges))) for points, edges in groups
     ]
+
+
+def _cut_by_grasp_zone(c: Chain, grasp_pixel: FloatArray, params: PerceptionParams) -> bool:
+    if c.silhouette:
+        return False
+    rim = params.grasp_zone_px + params.junction_radius_px
+    if float(np.linalg.norm(c.upper - grasp_pixel)) > rim:
+        return False
+    normal = np.array([-c.direction[1], c.direction[0]])
+    return abs(float((grasp_pixel - c.upper) @ normal)) <= params.extend_to_grasp_px
 
 
 def _extend_to_grasp(
