@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import cv2
 import numpy as np
+import numpy.typing as npt
 from unfold_towel.geometry import FloatArray
 from unfold_towel.perception.evidence import Evidence
 from unfold_towel.perception.lines import (
@@ -58,7 +59,7 @@ def anchored_segments(
     # One resampling per anchor for all three: gradient u, gradient v, inside.
     stacked = cv2.merge([gx, gy, evidence.inner.astype(np.float32)])
     origin = np.array(evidence.origin, dtype=float)
-    rays = int(round(360.0 / RAY_STEP_DEG))
+    rays = round(360.0 / RAY_STEP_DEG)
     angles = np.radians(np.arange(rays) * RAY_STEP_DEG)
     directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     nx = (-directions[:, 1:]).astype(np.float32)
@@ -253,7 +254,9 @@ def _support(evidence: Evidence, start: FloatArray, end: FloatArray) -> float:
     seen[seen] = evidence.inner[p[seen, 1], p[seen, 0]]
     rel = evidence.points[~evidence.silhouette] - start
     along = rel @ d
-    on = (np.abs(rel @ np.array([-d[1], d[0]])) <= REFIT_WIDTH_PX) & (along >= 0) & (along <= length)
+    on = (
+        (np.abs(rel @ np.array([-d[1], d[0]])) <= REFIT_WIDTH_PX) & (along >= 0) & (along <= length)
+    )
     covered = np.unique(np.round(along[on]).astype(np.int64)).size
     return min(covered / max(int(seen.sum()), 1), 1.0)
 
@@ -298,7 +301,7 @@ def _distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
     return float(np.linalg.norm(p - (a + t * ab)))
 
 
-def _peaks(values: FloatArray, floor: float) -> list[int]:
+def _peaks(values: npt.NDArray[np.floating], floor: float) -> list[int]:
     """Rays whose score is the largest within 3 degrees either side and above the floor."""
     n = len(values)
     peaks = []

@@ -135,7 +135,9 @@ def _connected(segments: list[Segment], params: PerceptionParams) -> list[Segmen
             touching = any(
                 other is not s
                 and (
-                    min(_point_segment_distance(p, other.start, other.end) for p in (s.start, s.end))
+                    min(
+                        _point_segment_distance(p, other.start, other.end) for p in (s.start, s.end)
+                    )
                     <= reach
                     or _in_line(s, other)  # a piece of an edge split by a dropout
                 )

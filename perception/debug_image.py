@@ -56,7 +56,13 @@ def draw_features(
         cv2.putText(image, edge_class.value, (12, y), cv2.FONT_HERSHEY_SIMPLEX, 0.6, colour, 2)
         y += 22
     cv2.putText(
-        image, "thick: fold   square: junction   ring: grasp", (12, y),
-        cv2.FONT_HERSHEY_SIMPLEX, 0.5, GRASP_BGR, 1,
+        image,
+        "thick: fold   square: junction   ring: grasp",
+        (12, y),
+        cv2.FONT_HERSHEY_SIMPLEX,
+        0.5,
+        GRASP_BGR,
+        1,
     )
-    return image
+    result: npt.NDArray[np.uint8] = image.astype(np.uint8, copy=False)
+    return result

@@ -56,14 +56,14 @@ def detect_features(
         for p in (s.start, s.end)
         if all(np.linalg.norm(p - c) > CORNER_REACH_PX for c in corners)
     ]
-    corners = np.array(
+    starts = np.array(
         [
             p
             for p in (*corners, *ends)
             if np.linalg.norm(p - grasp) > params.grasp_zone_px  # those are the grasp point
         ]
     ).reshape(-1, 2)
-    segments += anchored_segments(evidence, corners, segments, params, shortest)
+    segments += anchored_segments(evidence, starts, segments, params, shortest)
     tips = np.array(interior_ends(segments, params)).reshape(-1, 2)
     segments += anchored_segments(evidence, tips, segments, params, shortest)
     segments = extend_free_ends(evidence, segments, params)
@@ -109,7 +109,7 @@ def detect_features(
 
 def _near_depth(depth: npt.NDArray[np.float32], mask: BoolImage, pixel: FloatArray) -> float:
     h, w = depth.shape
-    u, v = int(round(pixel[0])), int(round(pixel[1]))
+    u, v = round(pixel[0]), round(pixel[1])
     for reach in (DEPTH_WINDOW_PX, 3 * DEPTH_WINDOW_PX):
         window = (
             slice(max(v - reach, 0), min(v + reach + 1, h)),

@@ -92,9 +92,11 @@ def gather_evidence(
     inner &= cv2.erode(supported.astype(np.uint8), kernel3) > 0
     # Nor in the fingers' reach, where the cut below the gripper biases the smoothing.
     gu, gv = segmentation.grasp_pixel[0] - u0, segmentation.grasp_pixel[1] - v0
-    cv2.circle(inner.view(np.uint8), (int(round(gu)), int(round(gv))), int(params.grasp_zone_px), 0, -1)
-    magnitude = cv2.magnitude(gx, gy)
-    inside = magnitude[::NOISE_SUBSAMPLE, ::NOISE_SUBSAMPLE][inner[::NOISE_SUBSAMPLE, ::NOISE_SUBSAMPLE]]
+    cv2.circle(inner.view(np.uint8), (round(gu), round(gv)), int(params.grasp_zone_px), 0, -1)
+    magnitude: Image = np.asarray(cv2.magnitude(gx, gy), dtype=np.float32)
+    inside = magnitude[::NOISE_SUBSAMPLE, ::NOISE_SUBSAMPLE][
+        inner[::NOISE_SUBSAMPLE, ::NOISE_SUBSAMPLE]
+    ]
     # The median of a 2-D Gaussian vector's length is 1.177 sigma; steps are too few to matter.
     noise = float(np.median(inside)) / 1.177 if inside.size else 1.0
     ridge = _non_max(magnitude, gx, gy, inner & (magnitude > RIDGE_NOISE_FACTOR * noise))
@@ -121,9 +123,7 @@ def gather_evidence(
     )
 
 
-def _normalized_blur(
-    weighted: Image, weight: Image, sigma: float
-) -> tuple[Image, BoolImage]:
+def _normalized_blur(weighted: Image, weight: Image, sigma: float) -> tuple[Image, BoolImage]:
     """Gaussian smoothing that ignores pixels of zero weight instead of pulling towards 0,
     and where enough weight was near for the result to mean anything.
 
@@ -148,8 +148,10 @@ def _slope(gx: Image, gy: Image, weight: Image) -> Image:
     cells = cv2.resize(stacked, size, interpolation=cv2.INTER_AREA)
     share = cells[..., 2:]
     cells[..., :2] = np.where(share > 0.5, cells[..., :2] / np.maximum(share, 1e-3), 0.0)
-    median = cv2.medianBlur(cells, 5)[..., :2]
-    result: Image = cv2.resize(median, (w, h), interpolation=cv2.INTER_LINEAR)
+    median = cv2.medianBlur(cells.astype(np.float32), 5)[..., :2]
+    result: Image = np.asarray(
+        cv2.resize(median, (w, h), interpolation=cv2.INTER_LINEAR), dtype=np.float32
+    )
     return result
 
 

@@ -12,9 +12,9 @@ from dataclasses import dataclass
 import cv2
 import numpy as np
 import numpy.typing as npt
+from unfold_towel.errors import PerceptionError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import CameraIntrinsics, FloatArray
-from unfold_towel.errors import PerceptionError
 from unfold_towel.perception.params import PerceptionParams
 
 BoolImage = npt.NDArray[np.bool_]
@@ -225,7 +225,8 @@ def _across_shadows(
                 joined = True
         if not joined:
             break
-    return towel
+    result: BoolImage = towel
+    return result
 
 
 def _fill_holes(mask: BoolImage) -> BoolImage:
@@ -261,7 +262,7 @@ def _seed_window(
     """Labels just below the grasp pixel, past the fingertips."""
     step = np.array([down[0], down[1]]) / max(np.hypot(down[0], down[1]), 1e-9)
     centre = np.array([gu, gv]) + step * (0.04 * px_per_m + half)
-    u, v = int(round(centre[0])), int(round(centre[1]))
+    u, v = round(centre[0]), round(centre[1])
     h, w = labels.shape
     window = labels[
         max(v - half, 0) : min(v + half + 1, h), max(u - half, 0) : min(u + half + 1, w)
@@ -276,7 +277,7 @@ def _grasp_point_from_depth(
     """Without forward kinematics: the towel's depth just below the grasp pixel."""
     depth = frame.depth_m
     h, w = depth.shape
-    u, v = int(round(grasp_pixel[0])), int(round(grasp_pixel[1]))
+    u, v = round(grasp_pixel[0]), round(grasp_pixel[1])
     window = depth[max(v, 0) : min(v + 30, h), max(u - 8, 0) : min(u + 9, w)]
     seen = window[window > 0]
     if seen.size == 0:

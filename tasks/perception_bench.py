@@ -7,6 +7,7 @@ agrees with a true one within 5 px and 10 degrees, a junction within 8 px.
 
 from __future__ import annotations
 
+import itertools
 import statistics
 import time
 from dataclasses import asdict, dataclass
@@ -14,6 +15,7 @@ from dataclasses import asdict, dataclass
 import cv2
 import numpy as np
 from unfold_towel.configs.cell import CellConfig
+from unfold_towel.errors import PerceptionError
 from unfold_towel.geometry import FloatArray, invert_pose, transform_points
 from unfold_towel.perception.detect import detect_features
 from unfold_towel.perception.features import TowelFeatures
@@ -131,7 +133,7 @@ def run_perception_bench(cell: CellConfig, source: str, count: int, seed: int) -
         start = time.perf_counter()
         try:
             features = detect_features(frame, (float(pixel[0]), float(pixel[1])), point)
-        except Exception:  # noqa: BLE001 - a failed frame is scored, not fatal to the bench
+        except PerceptionError:  # scored as a frame with nothing right
             failed += 1
             wanted = [e for e in truth.edges if _length(e.pixels) >= MIN_TRUE_EDGE_PX]
             true_junctions = len(_wanted_junctions(truth, wanted, pixel))
@@ -212,7 +214,7 @@ def _angle_deg(u: FloatArray, v: FloatArray) -> float:
 
 def _distance_to(point: FloatArray, polyline: FloatArray) -> float:
     best = np.inf
-    for a, b in zip(polyline[:-1], polyline[1:], strict=True):
+    for a, b in itertools.pairwise(polyline):
         ab = b - a
         t = float(np.clip((point - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
         best = min(best, float(np.linalg.norm(point - (a + t * ab))))
@@ -230,7 +232,7 @@ def _length(polyline: FloatArray) -> float:
 def _samples(polyline: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Points every pixel along a polyline, with the unit direction at each."""
     points, directions = [], []
-    for a, b in zip(polyline[:-1], polyline[1:], strict=True):
+    for a, b in itertools.pairwise(polyline):
         length = float(np.linalg.norm(b - a))
         if length < 1e-9:
             continue
@@ -251,7 +253,7 @@ def _covered(polyline: FloatArray, others: list[FloatArray]) -> float:
     covered = np.zeros(len(points), dtype=bool)
     cos_limit = np.cos(np.radians(EDGE_ANGLE_DEG))
     for other in others:
-        for a, b in zip(other[:-1], other[1:], strict=True):
+        for a, b in itertools.pairwise(other):
             ab = b - a
             length2 = float(ab @ ab)
             if length2 < 1e-12:

@@ -20,6 +20,7 @@ from typing import Any
 import cv2
 import numpy as np
 import yaml
+from pydantic import ValidationError
 from unfold_towel.configs.cell import CameraInfo
 from unfold_towel.errors import UnfoldTowelError
 from unfold_towel.frame import DepthFrame
@@ -82,6 +83,11 @@ def read_depth_frame(depth_png: Path, camera_yaml: Path) -> DepthFrame:
         frame_id, stamp_s = str(camera["frame_id"]), float(camera["stamp_s"])
     except OSError as error:
         raise DatasetError(f"cannot read camera file {camera_yaml}: {error.strerror}") from None
+    except ValidationError as error:
+        first = error.errors(include_url=False)[0]
+        key = ".".join(str(part) for part in ("camera_info", *first["loc"]))
+        message = str(first["msg"]).removeprefix("Value error, ")
+        raise DatasetError(f"{camera_yaml}: {key}: {message}") from None
     except (yaml.YAMLError, KeyError, TypeError, ValueError) as error:
         detail = f"missing key {error}" if isinstance(error, KeyError) else str(error)
         raise DatasetError(

@@ -11,6 +11,7 @@ edges are straight or gently bent stretches.
 
 from __future__ import annotations
 
+import itertools
 from collections import deque
 
 import cv2
@@ -151,7 +152,7 @@ def edge_junctions(edges: list[EdgeTruth]) -> FloatArray:
 
 def _distance_to_polyline(p: FloatArray, polyline: FloatArray) -> float:
     best = np.inf
-    for a, b in zip(polyline[:-1], polyline[1:], strict=True):
+    for a, b in itertools.pairwise(polyline):
         ab = b - a
         t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
         best = min(best, float(np.linalg.norm(p - (a + t * ab))))

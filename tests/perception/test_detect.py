@@ -17,7 +17,8 @@ def test_a_towel_without_folds_is_its_four_sides_and_three_corners(
     simulated = layered_frame(config, 0)
     features = detect(simulated.frame)
     assert score_frame(features, simulated.truth, 0.0).all_correct
-    assert len(features.edges) == 4 and all(e.silhouette for e in features.edges)
+    assert len(features.edges) == 4
+    assert all(e.silhouette for e in features.edges)
     # Hanging from a corner with its diagonal down: two sides incline each way.
     classes = sorted(e.edge_class.value for e in features.edges)
     assert classes == ["left", "left", "right", "right"]
@@ -31,13 +32,15 @@ def test_most_noisy_layered_frames_come_out_entirely_right(
     config: CellConfig, detect: Detect
 ) -> None:
     """A regression guard on 40 frames; the 500-frame figure is the benchmark's."""
-    scores = [score_frame(detect(f.frame), f.truth, 0.0) for f in map(
-        lambda s: layered_frame(config, 5000 + s), range(40)
-    )]
+    scores = [
+        score_frame(detect(f.frame), f.truth, 0.0)
+        for f in map(lambda s: layered_frame(config, 5000 + s), range(40))
+    ]
     assert sum(s.all_correct for s in scores) >= 30
     found = sum(s.found_edges for s in scores) / sum(s.true_edges for s in scores)
     correct = sum(s.correct_edges for s in scores) / sum(s.detected_edges for s in scores)
-    assert found >= 0.95 and correct >= 0.95
+    assert found >= 0.95
+    assert correct >= 0.95
 
 
 def test_edges_in_3d_lie_on_the_true_edges(config: CellConfig, detect: Detect) -> None:
@@ -68,4 +71,5 @@ def test_vertical_folds_through_the_grasp_point_are_extended_to_it(
     """Seed 8 has a near-vertical fold from the grasp point, partly hidden at the top."""
     features = detect(layered_frame(config, 8).frame)
     vertical = [e for e in features.edges if e.edge_class is EdgeClass.VERTICAL]
-    assert vertical and all(e.reaches_grasp for e in vertical)
+    assert vertical
+    assert all(e.reaches_grasp for e in vertical)

@@ -94,10 +94,14 @@ def test_small_spurious_edge_a_short_twin_is_dropped() -> None:
     big = Segment(np.array([100.0, 100.0]), np.array([160.0, 200.0]), True, 1.0, 1.0, 0)
     twin = Segment(np.array([124.0, 137.0]), np.array([139.0, 162.0]), False, 0.8, 1.5, 1)
     chains, _ = assemble(
-        [big, twin], np.array([0.0, 1.0]), np.array([320.0, 90.0]), (640, 480),
+        [big, twin],
+        np.array([0.0, 1.0]),
+        np.array([320.0, 90.0]),
+        (640, 480),
         PerceptionParams(),
     )
-    assert len(chains) == 1 and chains[0].silhouette
+    assert len(chains) == 1
+    assert chains[0].silhouette
 
 
 def test_missing_junction_a_corner_lost_to_dropout_is_still_found(

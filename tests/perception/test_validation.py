@@ -16,7 +16,6 @@ from unfold_towel.robots.sim.layered import layered_frame, static_view
 from unfold_towel.tasks.perception_bench import grasp_from_cell
 
 
-
 @pytest.fixture(scope="module")
 def grasp(config: CellConfig) -> tuple[float, float]:
     pixel, _ = grasp_from_cell(config, config.camera.pose_in_base.matrix)
