@@ -45,6 +45,7 @@ def test_features_writes_json_and_a_picture(recorded: Path, tmp_path: Path) -> N
     assert len(features.junctions) >= 4
     assert np.allclose(features.grasp_pixel, truth["gripper_pixel"], atol=0.5)
     picture = cv2.imread(str(png))
+    assert picture is not None
     assert picture.shape == (960, 1280, 3)
     # Edges are drawn in their class colours, not just grey depth.
     assert (np.ptp(picture.reshape(-1, 3), axis=1) > 100).sum() > 1000
@@ -76,6 +77,7 @@ def test_bad_input_is_one_line_exit_1_and_writes_nothing(
     folder = tmp_path / "frame"
     folder.mkdir()
     depth = cv2.imread(str(recorded / "depth.png"), cv2.IMREAD_UNCHANGED)
+    assert depth is not None
     camera = yaml.safe_load((recorded / "camera.yaml").read_text())
     extra: list[str] = []
     if damage == "empty":
