@@ -56,8 +56,7 @@ def anchored_segments(
     """Rays from each anchor that cross at least ``min_inside_px`` of the step search area
     with a step well above the noise."""
     gx, gy = evidence.step_gradient
-    # One resampling per anchor for all three: gradient u, gradient v, inside.
-    stacked = cv2.merge([gx, gy, evidence.inner.astype(np.float32)])
+    stacked = evidence.scan  # one resampling per anchor for all three
     origin = np.array(evidence.origin, dtype=float)
     rays = round(360.0 / RAY_STEP_DEG)
     angles = np.radians(np.arange(rays) * RAY_STEP_DEG)

@@ -52,6 +52,8 @@ class Evidence:
     """Sigma of one gradient component where there is no step, mm per pixel."""
     inner: BoolImage
     """ROI pixels where steps were looked for."""
+    scan: Image
+    """(h, w, 3) gradient u, gradient v and inside, stacked for the anchored ray scans."""
 
 
 def gather_evidence(
@@ -120,6 +122,7 @@ def gather_evidence(
         step_gradient=(gx, gy),
         step_noise=noise,
         inner=inner,
+        scan=cv2.merge([gx, gy, inner.astype(np.float32)]),
     )
 
 

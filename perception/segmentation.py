@@ -58,11 +58,12 @@ def validate_frame(frame: DepthFrame, grasp_pixel: tuple[float, float]) -> None:
     k = frame.intrinsics
     if depth.dtype != np.float32:
         raise PerceptionError(f"depth image must be float32 metres, got dtype {depth.dtype}")
-    if np.isnan(depth).any() or np.isinf(depth).any():
+    low, high = float(np.min(depth)), float(np.max(depth))  # NaN anywhere makes both NaN
+    if not (np.isfinite(low) and np.isfinite(high)):
         raise PerceptionError("depth image holds NaN or infinite values; use 0 for no reading")
-    if (depth < 0).any():
+    if low < 0:
         raise PerceptionError("depth image holds negative values; use 0 for no reading")
-    if not (depth > 0).any():
+    if high <= 0:
         raise PerceptionError("depth image is empty: no pixel has a reading")
     u, v = grasp_pixel
     if not (np.isfinite(u) and np.isfinite(v)):
