@@ -105,8 +105,10 @@ def gather_evidence(
     iv, iu = np.nonzero(ridge)
     # One pixel's gradient direction is as noisy as the step is weak; the structure
     # tensor averages the direction along the edge.
-    tensor = cv2.boxFilter(cv2.merge([gx * gx, gx * gy, gy * gy]), -1, (TENSOR_SIZE_PX,) * 2)
-    jxx, jxy, jyy = tensor[iv, iu].T
+    box = (TENSOR_SIZE_PX, TENSOR_SIZE_PX)
+    jxx = cv2.boxFilter(gx * gx, -1, box)[iv, iu]
+    jxy = cv2.boxFilter(gx * gy, -1, box)[iv, iu]
+    jyy = cv2.boxFilter(gy * gy, -1, box)[iv, iu]
     inner_angle = np.mod(0.5 * np.arctan2(2.0 * jxy, jxx - jyy), np.pi)
     inner_weight = np.minimum(magnitude[iv, iu] / (4.0 * noise), 1.0)
 
