@@ -130,3 +130,20 @@ class CameraIntrinsics:
         x = (uv[:, 0] - self.cx_in_pixels) / self.fx_in_pixels * z
         y = (uv[:, 1] - self.cy_in_pixels) / self.fy_in_pixels * z
         return np.stack([x, y, z], axis=1)
+
+
+def point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    """Distance from 2-D point p to segment ab, in plain floats: feature code calls it
+    thousands of times per frame on 2-vectors, where numpy's overhead dominates."""
+    px, py, ax, ay = float(p[0]), float(p[1]), float(a[0]), float(a[1])
+    abx, aby = float(b[0]) - ax, float(b[1]) - ay
+    t = ((px - ax) * abx + (py - ay) * aby) / max(abx * abx + aby * aby, 1e-12)
+    t = min(max(t, 0.0), 1.0)
+    return math.hypot(px - ax - t * abx, py - ay - t * aby)
+
+
+def point_polyline_distance(p: FloatArray, polyline: FloatArray) -> float:
+    """Distance from 2-D point p to a (k, 2) polyline."""
+    return min(
+        point_segment_distance(p, polyline[i], polyline[i + 1]) for i in range(len(polyline) - 1)
+    )

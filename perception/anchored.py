@@ -13,7 +13,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 import numpy.typing as npt
-from unfold_towel.geometry import FloatArray
+from unfold_towel.geometry import FloatArray, point_segment_distance
 from unfold_towel.perception.evidence import Evidence
 from unfold_towel.perception.lines import (
     CORRELATION_PX,
@@ -55,7 +55,6 @@ def anchored_segments(
 ) -> list[Segment]:
     """Rays from each anchor that cross at least ``min_inside_px`` of the step search area
     with a step well above the noise."""
-    gx, gy = evidence.step_gradient
     stacked = evidence.scan  # one resampling per anchor for all three
     origin = np.array(evidence.origin, dtype=float)
     rays = round(360.0 / RAY_STEP_DEG)
@@ -63,7 +62,7 @@ def anchored_segments(
     directions = np.stack([np.cos(angles), np.sin(angles)], axis=1)
     nx = (-directions[:, 1:]).astype(np.float32)
     ny = directions[:, :1].astype(np.float32)
-    h, w = gx.shape
+    h, w = stacked.shape[:2]
     box_corners = np.array([[0.0, 0.0], [w, 0.0], [0.0, h], [w, h]])
     per_sample = np.float32(SAMPLE_PX / CORRELATION_PX)
     noise = np.float32(evidence.step_noise)
@@ -120,7 +119,10 @@ def extend_free_ends(
             ((start, -segment.direction), (end, segment.direction))
         ):
             others = [o for o in result if o is not result[k]]
-            if any(_distance(tip, o.start, o.end) <= params.junction_radius_px for o in others):
+            if any(
+                point_segment_distance(tip, o.start, o.end) <= params.junction_radius_px
+                for o in others
+            ):
                 continue
             hit = _first_hit(tip, direction, others)
             if hit is None or hit[0] > EXTEND_REACH_PX or hit[0] < params.junction_radius_px:
@@ -168,7 +170,7 @@ def interior_ends(segments: list[Segment], params: PerceptionParams) -> list[Flo
         for segment in segments
         if not segment.silhouette
         for end in (segment.start, segment.end)
-        if all(_distance(end, other.start, other.end) > reach for other in silhouette)
+        if all(point_segment_distance(end, other.start, other.end) > reach for other in silhouette)
     ]
 
 
@@ -224,7 +226,7 @@ def _as_segment(
         mid = start + d * length / 2
         if abs(float((mid - other.start) @ n)) <= NEAR_KNOWN_PX:
             return None
-        if _distance(start, other.start, other.end) <= SAME_ANCHOR_PX:
+        if point_segment_distance(start, other.start, other.end) <= SAME_ANCHOR_PX:
             return None  # from the start of a known edge, along it: that edge again
     # The ray refitted to its ridge pixels when that follows them better: the anchor can
     # be a few pixels off the edge's start, and rays are a degree apart.
@@ -292,12 +294,6 @@ def _refine(
         return None
     covered = np.unique(np.round(t[(t >= lo) & (t <= hi)]).astype(np.int64)).size
     return mean + fd * lo, mean + fd * hi, min(covered / (hi - lo), 1.0)
-
-
-def _distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
-    ab = b - a
-    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * ab)))
 
 
 def _peaks(values: npt.NDArray[np.floating], floor: float) -> list[int]:

@@ -13,7 +13,7 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
-from unfold_towel.geometry import FloatArray
+from unfold_towel.geometry import FloatArray, point_polyline_distance, point_segment_distance
 from unfold_towel.perception.features import EdgeClass
 from unfold_towel.perception.lines import Segment
 from unfold_towel.perception.params import PerceptionParams
@@ -135,9 +135,7 @@ def _connected(segments: list[Segment], params: PerceptionParams) -> list[Segmen
             touching = any(
                 other is not s
                 and (
-                    min(
-                        _point_segment_distance(p, other.start, other.end) for p in (s.start, s.end)
-                    )
+                    min(point_segment_distance(p, other.start, other.end) for p in (s.start, s.end))
                     <= reach
                     or _in_line(s, other)  # a piece of an edge split by a dropout
                 )
@@ -181,7 +179,7 @@ def _drop_twins(chains: list[Chain]) -> list[Chain]:
         for big in kept:
             if _angle_deg(c.direction, big.direction) > PARALLEL_DEG:
                 continue
-            far = max(_point_segment_distance(p, big.upper, big.lower) for p in (c.upper, c.lower))
+            far = max(point_segment_distance(p, big.upper, big.lower) for p in (c.upper, c.lower))
             if far <= TWIN_DISTANCE_PX:
                 echo = True
                 break
@@ -209,7 +207,7 @@ def _snap_ends(chains: list[Chain], grasp_pixel: FloatArray, grasp_zone_px: floa
                 angle = _angle_deg(c.direction, other.direction)
                 if other is c or angle < SHALLOW_DEG:
                     continue
-                beside = _point_segment_distance(end, other.upper, other.lower)
+                beside = point_segment_distance(end, other.upper, other.lower)
                 # Two silhouette edges that stop short of each other lost their corner
                 # to the sensor's dropout there.
                 reach = CORNER_REACH_PX if c.silhouette and other.silhouette else SNAP_REACH_PX
@@ -309,11 +307,7 @@ def _junctions(
             for j, other in enumerate(chains):
                 if j == i:
                     continue
-                pts = np.array(other.points)
-                distance = min(
-                    _point_segment_distance(end, pts[k], pts[k + 1]) for k in range(len(pts) - 1)
-                )
-                if distance <= radius:
+                if point_polyline_distance(end, np.array(other.points)) <= radius:
                     candidates.append((end, {i, j}))
     groups: list[tuple[list[FloatArray], set[int]]] = []
     for point, members in candidates:
@@ -483,11 +477,3 @@ def _angle_deg(u: FloatArray, v: FloatArray) -> float:
     ux, uy, vx, vy = float(u[0]), float(u[1]), float(v[0]), float(v[1])
     cos = abs(ux * vx + uy * vy) / max(math.hypot(ux, uy) * math.hypot(vx, vy), 1e-12)
     return math.degrees(math.acos(min(cos, 1.0)))
-
-
-def _point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
-    px, py, ax, ay = float(p[0]), float(p[1]), float(a[0]), float(a[1])
-    abx, aby = float(b[0]) - ax, float(b[1]) - ay
-    t = ((px - ax) * abx + (py - ay) * aby) / max(abx * abx + aby * aby, 1e-12)
-    t = min(max(t, 0.0), 1.0)
-    return math.hypot(px - ax - t * abx, py - ay - t * aby)

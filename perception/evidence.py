@@ -124,7 +124,7 @@ def gather_evidence(
         step_gradient=(gx, gy),
         step_noise=noise,
         inner=inner,
-        scan=cv2.merge([gx, gy, inner.astype(np.float32)]),
+        scan=np.asarray(cv2.merge([gx, gy, inner.astype(np.float32)]), dtype=np.float32),
     )
 
 

@@ -16,7 +16,12 @@ import cv2
 import numpy as np
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.errors import PerceptionError
-from unfold_towel.geometry import FloatArray, invert_pose, transform_points
+from unfold_towel.geometry import (
+    FloatArray,
+    invert_pose,
+    point_polyline_distance,
+    transform_points,
+)
 from unfold_towel.perception.detect import detect_features
 from unfold_towel.perception.features import TowelFeatures
 from unfold_towel.robots.sim.sources import simulated_frame
@@ -191,7 +196,7 @@ def _wanted_junctions(
         if not (r <= j[0] <= width - 1 - r and r <= j[1] <= height - 1 - r):
             continue  # edges cut by the image border end there, meeting or not
         ends = [e for e in wanted if min(np.linalg.norm(e.pixels[[0, -1]] - j, axis=1)) <= 3.0]
-        through = [e for e in wanted if _distance_to(j, e.pixels) <= 3.0]
+        through = [e for e in wanted if point_polyline_distance(j, e.pixels) <= 3.0]
         if any(
             _angle_deg(_direction(a.pixels), _direction(b.pixels)) > EDGE_ANGLE_DEG
             for a in ends
@@ -210,15 +215,6 @@ def _direction(polyline: FloatArray) -> FloatArray:
 
 def _angle_deg(u: FloatArray, v: FloatArray) -> float:
     return float(np.degrees(np.arccos(min(abs(float(u @ v)), 1.0))))
-
-
-def _distance_to(point: FloatArray, polyline: FloatArray) -> float:
-    best = np.inf
-    for a, b in itertools.pairwise(polyline):
-        ab = b - a
-        t = float(np.clip((point - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
-        best = min(best, float(np.linalg.norm(point - (a + t * ab))))
-    return best
 
 
 def _near_any(point: FloatArray, others: FloatArray, radius: float) -> bool:

@@ -11,13 +11,12 @@ edges are straight or gently bent stretches.
 
 from __future__ import annotations
 
-import itertools
 from collections import deque
 
 import cv2
 import numpy as np
 import numpy.typing as npt
-from unfold_towel.geometry import CameraIntrinsics, FloatArray
+from unfold_towel.geometry import CameraIntrinsics, FloatArray, point_polyline_distance
 from unfold_towel.robots.sim.depth_camera import IdealView
 from unfold_towel.robots.sim.truth import EdgeTruth
 
@@ -135,7 +134,7 @@ def edge_junctions(edges: list[EdgeTruth]) -> FloatArray:
     for i, e in enumerate(edges):
         for end in e.pixels[[0, -1]]:
             if any(
-                j != i and _distance_to_polyline(end, o.pixels) <= JUNCTION_RADIUS_PX
+                j != i and point_polyline_distance(end, o.pixels) <= JUNCTION_RADIUS_PX
                 for j, o in enumerate(edges)
             ):
                 ends.append(end)
@@ -148,12 +147,3 @@ def edge_junctions(edges: list[EdgeTruth]) -> FloatArray:
         else:
             merged.append([end])
     return np.array([np.mean(g, axis=0) for g in merged]).reshape(-1, 2)
-
-
-def _distance_to_polyline(p: FloatArray, polyline: FloatArray) -> float:
-    best = np.inf
-    for a, b in itertools.pairwise(polyline):
-        ab = b - a
-        t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
-        best = min(best, float(np.linalg.norm(p - (a + t * ab))))
-    return best

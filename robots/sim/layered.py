@@ -22,6 +22,7 @@ from unfold_towel.geometry import (
     FloatArray,
     HomogeneousMatrix,
     invert_pose,
+    point_segment_distance,
     transform_points,
 )
 from unfold_towel.robots.sim.depth_camera import (
@@ -459,15 +460,9 @@ def _distance_to_polygon(point: FloatArray, polygon: FloatArray) -> float:
     if inside:
         return 0.0
     return min(
-        _point_segment_distance(point, polygon[i], polygon[(i + 1) % len(polygon)])
+        point_segment_distance(point, polygon[i], polygon[(i + 1) % len(polygon)])
         for i in range(len(polygon))
     )
-
-
-def _point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
-    ab = b - a
-    t = float(np.clip(float((p - a) @ ab) / max(float(ab @ ab), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * ab)))
 
 
 def _same_segment(a: FloatArray, b: FloatArray, c: FloatArray, d: FloatArray) -> bool:

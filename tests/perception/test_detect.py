@@ -53,12 +53,6 @@ def test_edges_in_3d_lie_on_the_true_edges(config: CellConfig, detect: Detect) -
             assert gap < 0.02, f"{point} is {gap:.3f} m from every true edge"
 
 
-def _distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * ab)))
-
-
 def test_same_frame_same_features(config: CellConfig, detect: Detect) -> None:
     frame = layered_frame(config, 11).frame
     a, b = detect(frame), detect(frame)
@@ -73,3 +67,10 @@ def test_vertical_folds_through_the_grasp_point_are_extended_to_it(
     vertical = [e for e in features.edges if e.edge_class is EdgeClass.VERTICAL]
     assert vertical
     assert all(e.reaches_grasp for e in vertical)
+
+
+def _distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
+    """Point to segment, in 3-D."""
+    ab = b - a
+    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+    return float(np.linalg.norm(p - (a + t * ab)))

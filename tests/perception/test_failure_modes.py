@@ -12,6 +12,7 @@ import cv2
 import numpy as np
 import pytest
 from unfold_towel.configs.cell import CellConfig
+from unfold_towel.geometry import point_segment_distance
 from unfold_towel.perception.assembly import assemble
 from unfold_towel.perception.lines import Segment
 from unfold_towel.perception.params import PerceptionParams
@@ -86,7 +87,7 @@ def test_small_spurious_edge_no_echo_beside_a_strong_step(
             da, db = a.lower - a.upper, b.lower - b.upper
             cos = abs(float(da @ db)) / (np.linalg.norm(da) * np.linalg.norm(db))
             if cos > np.cos(np.radians(10)):
-                gaps = [_distance(p, a.upper, a.lower) for p in (b.upper, b.lower)]
+                gaps = [point_segment_distance(p, a.upper, a.lower) for p in (b.upper, b.lower)]
                 assert max(gaps) > 8.0, "two edges lie side by side"
 
 
@@ -124,9 +125,3 @@ def test_missing_junction_a_fold_meeting_the_outline_at_a_shallow_angle(
     simulated = layered_frame(config, 26)
     score = score_frame(detect(simulated.frame), simulated.truth, 0.0)
     assert score.found_junctions == score.true_junctions
-
-
-def _distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    t = float(np.clip((p - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
-    return float(np.linalg.norm(p - (a + t * ab)))

@@ -85,3 +85,16 @@ def test_physics_frame_is_reproducible_and_consistent(config: CellConfig) -> Non
     assert corners["held"].pixel == pytest.approx(truth.gripper_pixel, abs=12.0)
     assert truth.towel_mask.sum() > 3000
     assert corners["opposite"].position_in_base[2] < corners["held"].position_in_base[2] - 0.3
+    # True edges from the rendered towel coordinates: outline pixels show the border.
+    assert truth.edges
+    assert len(truth.junctions) >= 2
+    w, h = truth.towel_size_m
+    for edge in (e for e in truth.edges if e.kind == "outline"):
+        for u, v in np.round(edge.pixels).astype(int):
+            window = truth.towel_ab[max(v - 2, 0) : v + 3, max(u - 2, 0) : u + 3].reshape(-1, 2)
+            window = window[np.isfinite(window[:, 0])]
+            border = np.minimum.reduce(
+                [window[:, 0], w - window[:, 0], window[:, 1], h - window[:, 1]]
+            )
+            assert border.min() < 0.05
+    np.testing.assert_array_equal(truth.junctions, b.truth.junctions)
