@@ -91,7 +91,7 @@ def segment_towel(
     grasp = np.asarray(grasp_point_camera_m, dtype=np.float64)
     reach = k.fy_in_pixels / max(grasp[2], 0.1)
     # A coarse pass on every fourth pixel finds the towel's box; the fine pass works in it.
-    coarse_labels, _ = _components(depth, grasp, down_camera, params, k, COARSE_STEP, None)
+    coarse_labels, _, _ = _components(depth, grasp, down_camera, params, k, COARSE_STEP, None)
     coarse_seed = _seed_window(
         coarse_labels,
         gu / COARSE_STEP,
@@ -113,14 +113,14 @@ def segment_towel(
     u1 = min(int(cols.max()) * COARSE_STEP + margin + 1, w)
     v0 = min(v0, max(int(gv) - margin, 0))  # keep the gripper in the box
     box = (slice(v0, v1), slice(u0, u1))
-    labels, holder_box = _components(depth, grasp, down_camera, params, k, 1, box)
+    labels, holder_box, sizes = _components(depth, grasp, down_camera, params, k, 1, box)
     seed = _seed_window(labels, gu - u0, gv - v0, down_camera, reach, SEED_WINDOW_PX)
     seed = seed[seed > 0]
     if seed.size == 0:
         raise PerceptionError(
             f"no towel in view: nothing hangs below the grasp pixel ({gu:.0f}, {gv:.0f})"
         )
-    towel = _across_shadows(labels, int(np.bincount(seed).argmax()), depth[box])
+    towel = _across_shadows(labels, sizes, int(np.bincount(seed).argmax()), depth[box])
     # Holes inside the towel are sensor dropouts (the projector's shadow of a nearer
     # layer), not background: the towel's surface goes on behind them.
     filled = _fill_holes(towel)
@@ -164,8 +164,9 @@ def _components(
     k: CameraIntrinsics,
     step: int,
     box: tuple[slice, slice] | None,
-) -> tuple[npt.NDArray[np.int32], BoolImage]:
-    """Labels of pieces of surface near the grasp point and below it, and the holder's pixels.
+) -> tuple[npt.NDArray[np.int32], BoolImage, npt.NDArray[np.int32]]:
+    """Labels of pieces of surface near the grasp point and below it, the holder's pixels,
+    and each label's size.
 
     On every ``step``-th pixel, or inside ``box`` at full resolution.
     """
@@ -192,12 +193,17 @@ def _components(
         near_grasp &= distance_sq <= np.float32(params.max_reach_m**2)
     holder = near_grasp & (below < np.float32(params.gripper_clearance_m))
     candidate = near_grasp & ~holder & ~_far_side_of_jumps(depth, params.surface_jump_m)
-    _, labels = cv2.connectedComponents(candidate.astype(np.uint8), connectivity=4)
-    return labels, holder
+    _, labels, stats, _ = cv2.connectedComponentsWithStats(
+        candidate.astype(np.uint8), connectivity=4
+    )
+    return labels, holder, stats[:, cv2.CC_STAT_AREA]
 
 
 def _across_shadows(
-    labels: npt.NDArray[np.int32], seed: int, depth: npt.NDArray[np.float32]
+    labels: npt.NDArray[np.int32],
+    sizes: npt.NDArray[np.int32],
+    seed: int,
+    depth: npt.NDArray[np.float32],
 ) -> BoolImage:
     """The seed's piece of surface, with the pieces a thin strip of missing depth cuts off.
 
@@ -208,7 +214,6 @@ def _across_shadows(
     towel = labels == seed
     valid = depth > 0
     kernel = np.ones((2 * SHADOW_GAP_PX + 1,) * 2, np.uint8)
-    sizes = np.bincount(labels.ravel())
     for _ in range(SHADOW_JOINS):
         reach = cv2.dilate(towel.astype(np.uint8), kernel) > 0
         touching = np.unique(labels[reach & ~towel & (labels > 0)])
