@@ -79,16 +79,22 @@ def anchored_segments(
             stacked, (samples, rays), centre, reach, cv2.INTER_NEAREST | cv2.WARP_FILL_OUTLIERS
         )
         inside = polar[..., 2] > 0.5
-        # Only rays that cross enough of the towel's inside are summed.
+        # Only rays that cross enough of the towel's inside are summed, and only as far
+        # as any of them is still inside.
         rows = np.flatnonzero(inside.sum(axis=1) >= min_count)
         if not len(rows):
             continue
         inside = inside[rows]
-        across = polar[rows, :, 0] * nx[rows] + polar[rows, :, 1] * ny[rows]
-        total = np.cumsum(np.where(inside, across, np.float32(0.0)), axis=1)
+        last = int(np.flatnonzero(inside.any(axis=0))[-1]) + 1
+        inside = inside[:, :last]
+        sub_polar = polar[rows, :last]
+        across = sub_polar[..., 0] * nx[rows] + sub_polar[..., 1] * ny[rows]
+        across[~inside] = 0.0
+        total = np.cumsum(across, axis=1)
         count = np.cumsum(inside, axis=1, dtype=np.float32)
         # z of the mean step over each prefix of each ray; either sign of step.
-        z = np.abs(total) * np.sqrt(per_sample) / (noise * np.sqrt(np.maximum(count, 1.0)))
+        z = np.abs(total) / np.sqrt(np.maximum(count, 1.0))
+        z *= np.sqrt(per_sample) / noise
         z[count < min_count] = 0.0
         best_len = np.argmax(z, axis=1)
         best_z = np.zeros(rays, dtype=np.float32)

@@ -216,8 +216,9 @@ def _across_shadows(
     kernel = np.ones((2 * SHADOW_GAP_PX + 1,) * 2, np.uint8)
     for _ in range(SHADOW_JOINS):
         reach = cv2.dilate(towel.astype(np.uint8), kernel) > 0
-        touching = np.unique(labels[reach & ~towel & (labels > 0)])
-        touching = touching[sizes[touching] >= SHADOW_MIN_PIECE_PX]  # not flying pixels
+        near = np.bincount(labels[reach & ~towel], minlength=len(sizes))
+        near[0] = 0
+        touching = np.flatnonzero((near > 0) & (sizes >= SHADOW_MIN_PIECE_PX))  # no flying pixels
         joined = False
         for label in touching:
             piece = labels == label
