@@ -118,7 +118,7 @@ def extract_segments(evidence: Evidence, params: PerceptionParams) -> list[Segme
         segments.extend(found)
         alive &= ~used
         gone = np.flatnonzero(used)
-        np.subtract.at(votes, cells[gone].ravel(), weights[gone].ravel())
+        votes -= np.bincount(cells[gone].ravel(), weights[gone].ravel(), minlength=size)
     return segments
 
 
