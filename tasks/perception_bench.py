@@ -36,7 +36,8 @@ into the fingers: the grasp point, which perception always reports."""
 COVERED_FRACTION = 0.7
 """An edge is found (or correct) when this much of its length agrees."""
 MIN_TRUE_EDGE_PX = 20.0
-"""Shorter visible stretches are not asked for; detections on them are not penalised."""
+"""Shorter visible stretches (outside the grasp zone) are not asked for; detections on them
+are not penalised."""
 
 
 @dataclass(frozen=True)
@@ -93,15 +94,15 @@ def grasp_from_cell(cell: CellConfig, camera_in_base: FloatArray) -> tuple[Float
 def score_frame(features: TowelFeatures, truth: FrameTruth, elapsed_ms: float) -> FrameScore:
     grasp = np.asarray(features.grasp_pixel, dtype=float)
     detected = [e.pixels for e in features.edges]
-    wanted = [e for e in truth.edges if _length(e.pixels) >= MIN_TRUE_EDGE_PX]
+    wanted = _wanted_edges(truth, grasp)
     truth_lines = [e.pixels for e in truth.edges]
-    found = sum(_covered(e.pixels, detected) >= COVERED_FRACTION for e in wanted)
+    found = sum(_covered(e.pixels, detected, grasp) >= COVERED_FRACTION for e in wanted)
     correct = 0
     kind_matches = 0
     for edge in features.edges:
-        if _covered(edge.pixels, truth_lines) >= COVERED_FRACTION:
+        if _covered(edge.pixels, truth_lines, grasp) >= COVERED_FRACTION:
             correct += 1
-            kind_matches += int(_best_truth(edge.pixels, truth.edges).kind == edge.kind.value)
+            kind_matches += int(_best_truth(edge.pixels, truth.edges, grasp).kind == edge.kind.value)
     wanted_junctions = _wanted_junctions(truth, wanted, grasp)
     detected_j = np.array([j.pixel for j in features.junctions]).reshape(-1, 2)
     all_truth_j = truth.junctions.reshape(-1, 2)
@@ -140,7 +141,7 @@ def run_perception_bench(cell: CellConfig, source: str, count: int, seed: int) -
             features = detect_features(frame, (float(pixel[0]), float(pixel[1])), point)
         except PerceptionError:  # scored as a frame with nothing right
             failed += 1
-            wanted = [e for e in truth.edges if _length(e.pixels) >= MIN_TRUE_EDGE_PX]
+            wanted = _wanted_edges(truth, pixel)
             true_junctions = len(_wanted_junctions(truth, wanted, pixel))
             scores.append(FrameScore(len(wanted), 0, 0, 0, true_junctions, 0, 0, 0, 0, 0.0))
             continue
@@ -175,6 +176,21 @@ def _floor_ms(depth_m: np.ndarray) -> float:
     edges = cv2.Canny(image, 20, 60)
     cv2.HoughLinesP(edges, 1.0, np.pi / 180, 30, minLineLength=20, maxLineGap=5)
     return (time.perf_counter() - start) * 1000.0
+
+
+def _wanted_edges(truth: FrameTruth, grasp_pixel: FloatArray) -> list[EdgeTruth]:
+    """True edges with at least 20 px visible outside the grasp zone, inside which the
+    fingers hide how the towel meets them."""
+    return [
+        e
+        for e in truth.edges
+        if (_outside(_samples(e.pixels)[0], grasp_pixel)).sum() >= MIN_TRUE_EDGE_PX
+    ]
+
+
+def _outside(points: FloatArray, grasp_pixel: FloatArray) -> np.ndarray:
+    mask: np.ndarray = np.linalg.norm(points - grasp_pixel, axis=1) > GRASP_ZONE_PX
+    return mask
 
 
 def _wanted_junctions(
@@ -221,10 +237,6 @@ def _near_any(point: FloatArray, others: FloatArray, radius: float) -> bool:
     return bool(len(others)) and float(np.min(np.linalg.norm(others - point, axis=1))) <= radius
 
 
-def _length(polyline: FloatArray) -> float:
-    return float(np.sum(np.linalg.norm(np.diff(polyline, axis=0), axis=1)))
-
-
 def _samples(polyline: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Points every pixel along a polyline, with the unit direction at each."""
     points, directions = [], []
@@ -241,11 +253,14 @@ def _samples(polyline: FloatArray) -> tuple[FloatArray, FloatArray]:
     return np.concatenate(points), np.concatenate(directions)
 
 
-def _covered(polyline: FloatArray, others: list[FloatArray]) -> float:
-    """Fraction of a polyline's length lying within 5 px and 10 degrees of another polyline."""
+def _covered(polyline: FloatArray, others: list[FloatArray], grasp_pixel: FloatArray) -> float:
+    """Fraction of a polyline's length outside the grasp zone lying within 5 px and
+    10 degrees of another polyline (1 when none of it is outside)."""
     points, directions = _samples(polyline)
+    keep = _outside(points, grasp_pixel)
+    points, directions = points[keep], directions[keep]
     if not len(points):
-        return 0.0
+        return 1.0
     covered = np.zeros(len(points), dtype=bool)
     cos_limit = np.cos(np.radians(EDGE_ANGLE_DEG))
     for other in others:
@@ -261,8 +276,10 @@ def _covered(polyline: FloatArray, others: list[FloatArray]) -> float:
     return float(covered.mean())
 
 
-def _best_truth(polyline: FloatArray, edges: tuple[EdgeTruth, ...]) -> EdgeTruth:
-    return max(edges, key=lambda e: _covered(polyline, [e.pixels]))
+def _best_truth(
+    polyline: FloatArray, edges: tuple[EdgeTruth, ...], grasp_pixel: FloatArray
+) -> EdgeTruth:
+    return max(edges, key=lambda e: _covered(polyline, [e.pixels], grasp_pixel))
 
 
 def _ratio(numerator: int, denominator: int) -> float:
