@@ -39,7 +39,6 @@ ECHO_ANGLE_DEG = 20.0
 ECHO_PX = 5.0
 ABSORB_FRACTION = 0.8
 TIP_SLACK_PX = 4.0
-EXTEND_REACH_PX = 60.0
 REFIT_KEEP = 0.8
 CORNER_MIN_DEG = 20.0
 CORNER_REACH_PX = 22.0
@@ -108,62 +107,6 @@ def anchored_segments(
             if segment is not None:
                 found.append(segment)
     return found
-
-
-def extend_free_ends(
-    evidence: Evidence, segments: list[Segment], params: PerceptionParams
-) -> list[Segment]:
-    """Carry an inner segment's free end on to the edge it points at, where the step
-    goes on: a border ends on another border, and a weak one's evidence can fade
-    before it gets there."""
-    result = list(segments)
-    for k, segment in enumerate(result):
-        if segment.silhouette:
-            continue
-        start, end = segment.start, segment.end
-        for which, (tip, direction) in enumerate(
-            ((start, -segment.direction), (end, segment.direction))
-        ):
-            others = [o for o in result if o is not result[k]]
-            if any(
-                point_segment_distance(tip, o.start, o.end) <= params.junction_radius_px
-                for o in others
-            ):
-                continue
-            hit = _first_hit(tip, direction, others)
-            if hit is None or hit[0] > EXTEND_REACH_PX or hit[0] < params.junction_radius_px:
-                continue
-            if _verified(evidence, tip, hit[1], params, 1.0) is None:
-                continue
-            if which == 0:
-                start = hit[1]
-            else:
-                end = hit[1]
-        if start is not segment.start or end is not segment.end:
-            result[k] = Segment(
-                start, end, False, segment.support, segment.strength, segment.near_side
-            )
-    return result
-
-
-def _first_hit(
-    origin: FloatArray, direction: FloatArray, segments: list[Segment]
-) -> tuple[float, FloatArray] | None:
-    """The nearest crossing of the ray with a segment: (distance, point)."""
-    best: tuple[float, FloatArray] | None = None
-    for other in segments:
-        if abs(float(other.direction @ direction)) > np.cos(np.radians(ECHO_ANGLE_DEG)):
-            continue  # one in line is this edge's continuation: merging joins those
-        ab = other.end - other.start
-        denom = direction[0] * ab[1] - direction[1] * ab[0]
-        if abs(denom) < 1e-9:
-            continue
-        rel = other.start - origin
-        t = (rel[0] * ab[1] - rel[1] * ab[0]) / denom
-        s = (rel[0] * direction[1] - rel[1] * direction[0]) / denom
-        if t > 0 and -0.05 <= s <= 1.05 and (best is None or t < best[0]):
-            best = (float(t), origin + t * direction)
-    return best
 
 
 def interior_ends(segments: list[Segment], params: PerceptionParams) -> list[FloatArray]:

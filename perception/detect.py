@@ -9,7 +9,6 @@ from unfold_towel.geometry import FloatArray
 from unfold_towel.perception.anchored import (
     CORNER_REACH_PX,
     anchored_segments,
-    extend_free_ends,
     interior_ends,
     silhouette_corners,
 )
@@ -66,7 +65,6 @@ def detect_features(
     segments += anchored_segments(evidence, starts, segments, params, shortest)
     tips = np.array(interior_ends(segments, params)).reshape(-1, 2)
     segments += anchored_segments(evidence, tips, segments, params, shortest)
-    segments = extend_free_ends(evidence, segments, params)
     size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
     chains, drafts = assemble(segments, segmentation.down_in_image, grasp, size, params)
     depth, mask = frame.depth_m, segmentation.mask

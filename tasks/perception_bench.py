@@ -102,7 +102,8 @@ def score_frame(features: TowelFeatures, truth: FrameTruth, elapsed_ms: float) -
     for edge in features.edges:
         if _covered(edge.pixels, truth_lines, grasp) >= COVERED_FRACTION:
             correct += 1
-            kind_matches += int(_best_truth(edge.pixels, truth.edges, grasp).kind == edge.kind.value)
+            best = _best_truth(edge.pixels, truth.edges, grasp)
+            kind_matches += int(best.kind == edge.kind.value)
     wanted_junctions = _wanted_junctions(truth, wanted, grasp)
     detected_j = np.array([j.pixel for j in features.junctions]).reshape(-1, 2)
     all_truth_j = truth.junctions.reshape(-1, 2)
