@@ -29,20 +29,29 @@ MAX_REACH_PX = 320.0
 ANCHOR_Z = 9.0
 """Sigmas a ray's step must reach: about 10^5 rays and lengths are tried per anchor."""
 SAME_ANCHOR_PX = 8.0
+"""Anchors closer than this are one; a ray from the start of a known edge along it is that
+edge again."""
 REFINE_BAND_PX = 3.0
 REFIT_WIDTH_PX = 1.5
 MIN_REFINE_POINTS = 6
 KEEP_ANCHOR_PX = 4.0
+"""A refit keeps the anchor as its start when it passes this close to it."""
+REFIT_KEEP = 0.8
+"""A refit replaces the ray when it keeps this much of the ray's length."""
 MIN_SUPPORT = 0.5
+"""Share of a ray's searched length with a ridge pixel on it: less is a ray across the grain."""
 KNOWN_ANGLE_DEG = 10.0
+NEAR_KNOWN_PX = 4.0
+"""A ray within this angle and distance of a known edge is that edge, unless it is longer
+than ABSORB_FRACTION of the ray: then the ray joins that edge's pieces."""
+ABSORB_FRACTION = 0.8
 ECHO_ANGLE_DEG = 20.0
 ECHO_PX = 5.0
-ABSORB_FRACTION = 0.8
+"""A ray mostly this close to a longer edge at a small angle follows it, then leaves it."""
 TIP_SLACK_PX = 4.0
-REFIT_KEEP = 0.8
 CORNER_MIN_DEG = 20.0
 CORNER_REACH_PX = 22.0
-NEAR_KNOWN_PX = 4.0
+"""Silhouette segments whose ends stop this short of each other meet at a corner."""
 
 
 def anchored_segments(

@@ -9,7 +9,7 @@ ends, two upper ends, or an end on another edge.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import cv2
 import numpy as np
@@ -46,7 +46,6 @@ class Chain:
     edge_class: EdgeClass = EdgeClass.VERTICAL
     reaches_grasp: bool = False
     fold: bool = False
-    parts: list[Segment] = field(default_factory=list)
 
     @property
     def upper(self) -> FloatArray:
@@ -165,7 +164,6 @@ def _chain(segment: Segment, down: FloatArray) -> Chain:
         segment.support,
         segment.strength,
         side,
-        parts=[segment],
     )
 
 
@@ -256,7 +254,6 @@ def _merge(chains: list[Chain], down: FloatArray, params: PerceptionParams) -> l
                 a.support = (a.support * a.length + b.support * b.length) / (a.length + b.length)
                 a.strength = min(a.strength, b.strength)
                 a.silhouette = a.silhouette and b.silhouette
-                a.parts += b.parts
                 chains.remove(b)
                 merged = True
                 break
