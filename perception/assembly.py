@@ -196,39 +196,50 @@ def _snap_ends(chains: list[Chain], grasp_pixel: FloatArray, grasp_zone_px: floa
     carried past the grasp point, into the fingers.
     """
     for c in chains:
+        others = [o for o in chains if o is not c]
+        if not others:
+            continue
+        # Every other edge at once: its ends, direction and length.
+        upper = np.array([o.upper for o in others])
+        lower = np.array([o.lower for o in others])
+        span = lower - upper
+        length = np.maximum(np.linalg.norm(span, axis=1), 1e-9)
+        both_silhouette = np.array([c.silhouette and o.silhouette for o in others])
+        direction = c.direction
+        cos = np.abs(span @ direction) / length
+        angle = np.degrees(np.arccos(np.clip(cos, 0.0, 1.0)))
         for which in (0, -1):
             end = c.points[which]
-            outward = -c.direction if which == 0 else c.direction
-            best: FloatArray | None = None
-            best_reach = np.inf
-            for other in chains:
-                angle = _angle_deg(c.direction, other.direction)
-                if other is c or angle < SHALLOW_DEG:
-                    continue
-                beside = point_segment_distance(end, other.upper, other.lower)
-                # Two silhouette edges that stop short of each other lost their corner
-                # to the sensor's dropout there.
-                reach = CORNER_REACH_PX if c.silhouette and other.silhouette else SNAP_REACH_PX
-                if angle < PARALLEL_DEG + 20.0 and beside <= SNAP_BESIDE_PX:
-                    reach = max(reach, beside / np.sin(np.radians(angle)) + 2.0)
-                elif angle < PARALLEL_DEG:
-                    continue
-                hit = _ray_segment(end, outward, other.upper, other.lower, slack=SNAP_REACH_PX)
-                if hit is None:
-                    continue
-                along, point = hit
-                if (
-                    float(np.linalg.norm(point - grasp_pixel)) <= grasp_zone_px
-                    and float((point - grasp_pixel) @ c.direction) < 0.0
-                ):
-                    continue  # past the grasp point, inside the fingers
-                # Back as far as forward: two edges overlapping at a shallow angle are cut
-                # where their lines cross.
-                if -reach <= along <= reach and abs(along) < best_reach:
-                    best_reach = abs(along)
-                    best = point
-            if best is not None:
-                c.points[which] = best
+            outward = -direction if which == 0 else direction
+            rel = upper - end
+            t_seg = np.clip(-(rel * span).sum(axis=1) / length**2, 0.0, 1.0)
+            beside = np.linalg.norm(rel + t_seg[:, None] * span, axis=1)
+            # Two silhouette edges that stop short of each other lost their corner to
+            # the sensor's dropout there.
+            reach = np.where(both_silhouette, CORNER_REACH_PX, SNAP_REACH_PX)
+            shallow = (angle < PARALLEL_DEG + 20.0) & (beside <= SNAP_BESIDE_PX)
+            with np.errstate(divide="ignore"):
+                carried = beside / np.sin(np.radians(np.maximum(angle, 1e-3))) + 2.0
+            reach = np.where(shallow, np.maximum(reach, carried), reach)
+            usable = (angle >= SHALLOW_DEG) & (shallow | (angle >= PARALLEL_DEG))
+            # Where the line end + t * outward crosses each segment (extended by the reach).
+            denom = outward[0] * span[:, 1] - outward[1] * span[:, 0]
+            usable &= np.abs(denom) > 1e-9
+            denom = np.where(usable, denom, 1.0)
+            along = (rel[:, 0] * span[:, 1] - rel[:, 1] * span[:, 0]) / denom
+            s = (rel[:, 0] * outward[1] - rel[:, 1] * outward[0]) / denom
+            pad = SNAP_REACH_PX / length
+            usable &= (s >= -pad) & (s <= 1 + pad) & (np.abs(along) <= reach)
+            points = end + along[:, None] * outward
+            # Back as far as forward: two edges overlapping at a shallow angle are cut where
+            # their lines cross; but never past the grasp point, into the fingers.
+            to_grasp = points - grasp_pixel
+            usable &= ~(
+                (np.linalg.norm(to_grasp, axis=1) <= grasp_zone_px) & (to_grasp @ direction < 0)
+            )
+            if usable.any():
+                k = int(np.argmin(np.where(usable, np.abs(along), np.inf)))
+                c.points[which] = points[k]
 
 
 def _merge(chains: list[Chain], down: FloatArray, params: PerceptionParams) -> list[Chain]:
@@ -265,18 +276,19 @@ def _merge(chains: list[Chain], down: FloatArray, params: PerceptionParams) -> l
 def _continues(a: Chain, b: Chain, chains: list[Chain], params: PerceptionParams) -> bool:
     if a.silhouette != b.silhouette:
         return False
+    direction = a.direction
+    if _angle_deg(direction, b.direction) > params.merge_angle_deg:
+        return False  # first, as it rules out nearly every pair
     gap = float(np.linalg.norm(b.upper - a.lower))
-    ahead = float((b.upper - a.lower) @ a.direction)
+    ahead = float((b.upper - a.lower) @ direction)
     if ahead >= 0.0 and gap > params.merge_gap_px:
         return False
     if ahead < 0.0 and -ahead > OVERLAP_FRACTION * min(a.length, b.length):
         return False  # not a continuation: one lies alongside the other
-    if float((b.upper - a.upper) @ a.direction) < 0.0:
-        return False
-    if _angle_deg(a.direction, b.direction) > params.merge_angle_deg:
+    if float((b.upper - a.upper) @ direction) < 0.0:
         return False
     # Collinear: b's ends near a's line.
-    normal = np.array([-a.direction[1], a.direction[0]])
+    normal = np.array([-direction[1], direction[0]])
     if max(abs((b.upper - a.lower) @ normal), abs((b.lower - a.lower) @ normal)) > COLLINEAR_PX:
         return False
     # Not across another edge: then the gap is that edge's layer hiding this one.
@@ -298,13 +310,14 @@ def _junctions(
     the others at the grasp point, not where it stops.
     """
     candidates: list[tuple[FloatArray, set[int]]] = []
+    polylines = [np.array(c.points) for c in chains]
     for i, c in enumerate(chains):
         ends = [c.lower] if _cut_by_grasp_zone(c, grasp_pixel, params) else [c.upper, c.lower]
         for end in ends:
-            for j, other in enumerate(chains):
+            for j, polyline in enumerate(polylines):
                 if j == i:
                     continue
-                if point_polyline_distance(end, np.array(other.points)) <= radius:
+                if point_polyline_distance(end, polyline) <= radius:
                     candidates.append((end, {i, j}))
     groups: list[tuple[list[FloatArray], set[int]]] = []
     for point, members in candidates:
