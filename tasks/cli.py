@@ -156,7 +156,7 @@ def _features(config_path: Path, args: argparse.Namespace) -> int:
     from unfold_towel.perception.debug_image import draw_features
     from unfold_towel.perception.detect import detect_features
     from unfold_towel.robots.sim.dataset import read_depth_frame
-    from unfold_towel.tasks.outputs import write_json, write_png
+    from unfold_towel.tasks.outputs import json_bytes, png_bytes, write_all
     from unfold_towel.tasks.perception_bench import grasp_from_cell
 
     frame = read_depth_frame(args.depth, args.camera)
@@ -167,11 +167,10 @@ def _features(config_path: Path, args: argparse.Namespace) -> int:
     else:
         grasp = _pixel_argument(args.grasp_pixel)
     features = detect_features(frame, grasp, point)
-    # Both files or neither: the picture is drawn before anything is written.
-    picture = draw_features(frame.depth_m, features) if args.debug_png else None
-    write_json(args.out, features.to_dict())
-    if picture is not None:
-        write_png(args.debug_png, picture)
+    files = {args.out: json_bytes(features.to_dict())}
+    if args.debug_png:
+        files[args.debug_png] = png_bytes(draw_features(frame.depth_m, features))
+    write_all(files)  # both or neither
     print(
         f"{args.out}: {len(features.edges)} edges, {len(features.junctions)} junctions, "
         f"{features.towel_pixels} towel pixels"

@@ -22,26 +22,33 @@ class OutputError(UnfoldTowelError):
     """An output file that cannot be written."""
 
 
-def write_bytes(path: Path, data: bytes) -> None:
-    folder = path.parent if str(path.parent) else Path(".")
-    if not folder.is_dir():
-        raise OutputError(f"cannot write {path}: folder {folder} does not exist")
-    handle, staging = tempfile.mkstemp(prefix=f".{path.name}.", dir=folder)
+def write_all(files: dict[Path, bytes]) -> None:
+    """Write every file or none: all are staged beside their targets first, then renamed."""
+    for path in files:
+        folder = path.parent if str(path.parent) else Path(".")
+        if not folder.is_dir():
+            raise OutputError(f"cannot write {path}: folder {folder} does not exist")
+    staged: list[tuple[str, Path]] = []
     try:
-        with os.fdopen(handle, "wb") as stream:
-            stream.write(data)
-        os.replace(staging, path)
+        for path, data in files.items():
+            handle, staging = tempfile.mkstemp(prefix=f".{path.name}.", dir=path.parent)
+            staged.append((staging, path))
+            with os.fdopen(handle, "wb") as stream:
+                stream.write(data)
     except BaseException:
-        Path(staging).unlink(missing_ok=True)
+        for staging, _ in staged:
+            Path(staging).unlink(missing_ok=True)
         raise
+    for staging, path in staged:
+        os.replace(staging, path)
 
 
-def write_json(path: Path, data: Any) -> None:
-    write_bytes(path, (json.dumps(data, indent=1) + "\n").encode())
+def json_bytes(data: Any) -> bytes:
+    return (json.dumps(data, indent=1) + "\n").encode()
 
 
-def write_png(path: Path, image: npt.NDArray[np.uint8]) -> None:
+def png_bytes(image: npt.NDArray[np.uint8]) -> bytes:
     ok, encoded = cv2.imencode(".png", image)
     if not ok:
-        raise OutputError(f"cannot encode {path} as PNG")
-    write_bytes(path, encoded.tobytes())
+        raise OutputError("cannot encode the picture as PNG")
+    return bytes(encoded.tobytes())

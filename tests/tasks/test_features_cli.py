@@ -65,6 +65,7 @@ def test_features_with_a_grasp_pixel_given(recorded: Path, tmp_path: Path) -> No
         ("grasp_outside", "grasp pixel (700.0, 10.0) is outside"),
         ("camera_missing", "cannot read camera file"),
         ("camera_key", "camera_info.image_width: Field required"),
+        ("picture_folder", "folder"),
     ],
 )
 def test_bad_input_is_one_line_exit_1_and_writes_nothing(
@@ -95,12 +96,15 @@ def test_bad_input_is_one_line_exit_1_and_writes_nothing(
     if damage != "camera_missing":
         (folder / "camera.yaml").write_text(yaml.safe_dump(camera))
     out, png = tmp_path / "features.json", tmp_path / "features.png"
+    if damage == "picture_folder":
+        png = tmp_path / "missing" / "features.png"
     assert _run(folder, out, "--debug-png", str(png), *extra) == 1
     err = capsys.readouterr().err.strip()
     assert message in err
     assert len(err.splitlines()) == 1
     assert not out.exists()
     assert not png.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["frame"]  # no staging files left
 
 
 def test_bench_perception_prints_its_figures(capsys: pytest.CaptureFixture[str]) -> None:
