@@ -356,6 +356,9 @@ def _extend_to_grasp(
     edge's top ends on another edge or nowhere, rather than in a corner.
     """
     for i, c in enumerate(chains):
+        if _cut_by_grasp_zone(c, grasp_pixel, params):
+            c.reaches_grasp = True  # it stops at the zone's rim, pointing at the grasp point
+            continue
         if c.edge_class is not EdgeClass.VERTICAL:
             continue
         if float(np.linalg.norm(c.upper - grasp_pixel)) <= params.junction_radius_px:
