@@ -334,8 +334,12 @@ def _junctions(
 
 
 def _cut_by_grasp_zone(c: Chain, grasp_pixel: FloatArray, params: PerceptionParams) -> bool:
-    if c.silhouette:
-        return False
+    """An inner edge that stops at the zone because steps are not searched inside it."""
+    return not c.silhouette and _from_grasp(c, grasp_pixel, params)
+
+
+def _from_grasp(c: Chain, grasp_pixel: FloatArray, params: PerceptionParams) -> bool:
+    """The edge's top is at the grasp zone's rim and it points at the grasp point."""
     rim = params.grasp_zone_px + params.junction_radius_px
     if float(np.linalg.norm(c.upper - grasp_pixel)) > rim:
         return False
@@ -356,7 +360,7 @@ def _extend_to_grasp(
     edge's top ends on another edge or nowhere, rather than in a corner.
     """
     for i, c in enumerate(chains):
-        if _cut_by_grasp_zone(c, grasp_pixel, params):
+        if _from_grasp(c, grasp_pixel, params):
             c.reaches_grasp = True  # it stops at the zone's rim, pointing at the grasp point
             continue
         if c.edge_class is not EdgeClass.VERTICAL:

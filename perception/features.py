@@ -49,7 +49,8 @@ class Edge:
     confidence: float
     """0..1: how much of the edge's length the evidence supports, and how strongly."""
     reaches_grasp: bool = False
-    """A vertical edge whose hidden upper part is taken to run up to the grasp point."""
+    """Runs up to the grasp point: its top is at the fingers and it points there, or it is a
+    vertical edge whose hidden upper part is taken to (Section II-B)."""
 
     @property
     def length_px(self) -> float:

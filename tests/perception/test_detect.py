@@ -22,6 +22,9 @@ def test_a_towel_without_folds_is_its_four_sides_and_three_corners(
     # Hanging from a corner with its diagonal down: two sides incline each way.
     classes = sorted(e.edge_class.value for e in features.edges)
     assert classes == ["left", "left", "right", "right"]
+    # The two sides of the held corner run up to the grasp point; the lower two do not.
+    upper = sorted(features.edges, key=lambda e: e.upper[1])
+    assert [e.reaches_grasp for e in upper] == [True, True, False, False]
     lowest = max(features.junctions, key=lambda j: j.pixel[1])
     truth = {c.name: c for c in simulated.truth.corners}
     assert truth["opposite"].pixel is not None
