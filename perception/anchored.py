@@ -49,6 +49,7 @@ ECHO_ANGLE_DEG = 20.0
 ECHO_PX = 5.0
 """A ray mostly this close to a longer edge at a small angle follows it, then leaves it."""
 TIP_SLACK_PX = 4.0
+MAX_BRIDGE_PX = 80.0
 CORNER_MIN_DEG = 20.0
 CORNER_REACH_PX = 22.0
 """Silhouette segments whose ends stop this short of each other meet at a corner."""
@@ -116,6 +117,47 @@ def anchored_segments(
             if segment is not None:
                 found.append(segment)
     return found
+
+
+def bridges(
+    evidence: Evidence,
+    segments: list[Segment],
+    corners: FloatArray,
+    params: PerceptionParams,
+) -> list[Segment]:
+    """Short borders from a corner of the silhouette to the end of an inner edge.
+
+    A flap's tip is where two of its borders meet; when one was found, the other
+    runs from that tip to a corner where the fold meets the outline. Such a
+    border is often short and beside the silhouette, where a ray from the corner
+    sees too little of it to stand out among all the rays; tested as the one
+    segment it must be, its mean step needs only the usual bound.
+    """
+    found: list[Segment] = []
+    for segment in [s for s in segments if not s.silhouette]:
+        for tip in (segment.start, segment.end):
+            for corner in corners:
+                length = float(np.linalg.norm(corner - tip))
+                if not (params.min_edge_px <= length <= MAX_BRIDGE_PX):
+                    continue
+                d = (corner - tip) / length
+                if abs(float(d @ segment.direction)) > np.cos(np.radians(ECHO_ANGLE_DEG)):
+                    continue  # along the edge itself
+                if any(_joins(s, tip, corner) for s in segments + found if s is not segment):
+                    continue
+                bridge = _verified(evidence, tip, corner, params, _support(evidence, tip, corner))
+                if bridge is not None and bridge.support >= MIN_SUPPORT:
+                    found.append(bridge)
+    return found
+
+
+def _joins(s: Segment, a: FloatArray, b: FloatArray) -> bool:
+    """Whether s already runs from near a to near b."""
+    near = CORNER_REACH_PX
+    return bool(
+        (np.linalg.norm(s.start - a) <= near and np.linalg.norm(s.end - b) <= near)
+        or (np.linalg.norm(s.start - b) <= near and np.linalg.norm(s.end - a) <= near)
+    )
 
 
 def interior_ends(segments: list[Segment], params: PerceptionParams) -> list[FloatArray]:

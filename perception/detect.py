@@ -9,6 +9,7 @@ from unfold_towel.geometry import FloatArray
 from unfold_towel.perception.anchored import (
     CORNER_REACH_PX,
     anchored_segments,
+    bridges,
     interior_ends,
     silhouette_corners,
 )
@@ -65,6 +66,7 @@ def detect_features(
     segments += anchored_segments(evidence, starts, segments, params, shortest)
     tips = np.array(interior_ends(segments, params)).reshape(-1, 2)
     segments += anchored_segments(evidence, tips, segments, params, shortest)
+    segments += bridges(evidence, segments, starts, params)
     size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
     chains, drafts = assemble(segments, segmentation.down_in_image, grasp, size, params)
     depth, mask = frame.depth_m, segmentation.mask
