@@ -287,9 +287,12 @@ def _continues(a: Chain, b: Chain, chains: list[Chain], params: PerceptionParams
         return False  # not a continuation: one lies alongside the other
     if float((b.upper - a.upper) @ direction) < 0.0:
         return False
-    # Collinear: b's ends near a's line.
-    normal = np.array([-direction[1], direction[0]])
-    if max(abs((b.upper - a.lower) @ normal), abs((b.lower - a.lower) @ normal)) > COLLINEAR_PX:
+    # Collinear: the shorter one's ends near the longer one's line (a short piece's own
+    # direction, carried along a long one, drifts by more than the tolerance).
+    long, short = (a, b) if a.length >= b.length else (b, a)
+    d = long.direction
+    normal = np.array([-d[1], d[0]])
+    if max(abs((p - long.upper) @ normal) for p in (short.upper, short.lower)) > COLLINEAR_PX:
         return False
     # Not across another edge: then the gap is that edge's layer hiding this one.
     for other in chains:
