@@ -117,17 +117,11 @@ def _bench(
     config_path: Path, suite: str, count: int | None, seed: int, as_json: bool, source: str
 ) -> int:
     from unfold_towel.configs.cell import load_cell
-    from unfold_towel.robots.sim.sources import SOURCES
 
     count = {"arms": 200, "sim": 20, "perception": 500}[suite] if count is None else count
-    if suite == "perception" and source not in SOURCES:
-        print(
-            f"unfold-towel: unknown --source '{source}'; expected one of {', '.join(SOURCES)}",
-            file=sys.stderr,
-        )
-        return EXIT_USAGE
-    if count <= 0:
-        print("unfold-towel: --count must be positive", file=sys.stderr)
+    problem = _frames_usage(source if suite == "perception" else None, count)
+    if problem:
+        print(f"unfold-towel: {problem}", file=sys.stderr)
         return EXIT_USAGE
     config = load_cell(config_path)
     result: dict[str, object]
@@ -149,6 +143,17 @@ def _bench(
             print(f"{key:>24}: {value}")
     print(json.dumps(result))
     return EXIT_OK
+
+
+def _frames_usage(source: str | None, count: int) -> str | None:
+    """What is wrong with a frame source and count given on the command line, if anything."""
+    from unfold_towel.robots.sim.sources import SOURCES
+
+    if source is not None and source not in SOURCES:
+        return f"unknown --source '{source}'; expected one of {', '.join(SOURCES)}"
+    if count <= 0:
+        return "--count must be positive"
+    return None
 
 
 def _features(config_path: Path, args: argparse.Namespace) -> int:
@@ -189,16 +194,11 @@ def _pixel_argument(text: str) -> tuple[float, float]:
 def _simulate(config_path: Path, source: str, seed: int, count: int, out: Path) -> int:
     from unfold_towel.configs.cell import load_cell
     from unfold_towel.robots.sim.dataset import prepare_output, write_frame
-    from unfold_towel.robots.sim.sources import SOURCES, simulated_frame
+    from unfold_towel.robots.sim.sources import simulated_frame
 
-    if source not in SOURCES:
-        print(
-            f"unfold-towel: unknown --source '{source}'; expected one of {', '.join(SOURCES)}",
-            file=sys.stderr,
-        )
-        return EXIT_USAGE
-    if count <= 0:
-        print("unfold-towel: --count must be positive", file=sys.stderr)
+    problem = _frames_usage(source, count)
+    if problem:
+        print(f"unfold-towel: {problem}", file=sys.stderr)
         return EXIT_USAGE
     config = load_cell(config_path)
     prepare_output(out)

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from unfold_towel.configs.cell import CellConfig, DepthSensorConfig
+from unfold_towel.configs.cell import CameraConfig, CellConfig
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import (
     CameraIntrinsics,
@@ -96,20 +96,15 @@ def room_view(cell: CellConfig) -> IdealView:
 
 
 def capture(
-    view_depth_m: npt.NDArray[np.floating],
-    incidence_cos: npt.NDArray[np.floating],
-    intrinsics: CameraIntrinsics,
-    camera_in_base: HomogeneousMatrix,
-    sensor: DepthSensorConfig,
-    rng: np.random.Generator,
-    frame_id: str,
-    stamp_s: float,
+    view: IdealView, camera: CameraConfig, rng: np.random.Generator, stamp_s: float
 ) -> DepthFrame:
-    noisy = apply_sensor_model(view_depth_m, incidence_cos, intrinsics, sensor, rng)
+    """What the cell's camera delivers of an ideal view: its sensor model applied."""
+    intrinsics = camera.camera_info.intrinsics
+    noisy = apply_sensor_model(view.depth_m, view.incidence_cos, intrinsics, camera.sensor, rng)
     return DepthFrame(
         depth_m=noisy,
         intrinsics=intrinsics,
-        camera_in_base=camera_in_base,
-        frame_id=frame_id,
+        camera_in_base=camera.pose_in_base.matrix,
+        frame_id=camera.frame_id,
         stamp_s=stamp_s,
     )

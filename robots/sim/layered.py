@@ -381,16 +381,7 @@ def render_layered(
     view, owner = _trace(layered, plane_in_camera, intrinsics, static_view(cell))
     gripper = view.surface == Surface.GRIPPER
     edges = _visible_edges(layered, owner, gripper, plane_in_camera, intrinsics)
-    frame = capture(
-        view.depth_m,
-        view.incidence_cos,
-        intrinsics,
-        camera_in_base,
-        camera.sensor,
-        rng,
-        camera.frame_id,
-        0.0,
-    )
+    frame = capture(view, camera, rng, 0.0)
     w, h = layered.towel.width_m, layered.towel.height_m
     corner_points = []
     for ab in np.array([[0.0, 0.0], [w, 0.0], [0.0, h], [w, h]]):

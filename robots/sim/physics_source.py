@@ -60,16 +60,7 @@ def observe(
     intrinsics = camera.camera_info.intrinsics
     moving = render_ideal(moving_scene(world, cell, held), camera_in_base, intrinsics)
     view = composite(room_view(cell), moving)
-    frame = capture(
-        view.depth_m,
-        view.incidence_cos,
-        intrinsics,
-        camera_in_base,
-        camera.sensor,
-        rng,
-        camera.frame_id,
-        world.time_s,
-    )
+    frame = capture(view, camera, rng, world.time_s)
     towel = world.towel
     vertices = world.vertices()
     corners = vertices[[towel.corner_vertex(Corner(held.value ^ k)) for k in range(4)]]

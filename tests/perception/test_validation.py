@@ -64,17 +64,6 @@ def test_grasp_pixel_outside_the_image(frame: DepthFrame, grasp: tuple[float, fl
 
 def test_no_towel_in_view(config: CellConfig, grasp: tuple[float, float]) -> None:
     """The room and the closed gripper, as the sensor sees them, with nothing held."""
-    view = static_view(config)
-    camera = config.camera
-    empty = capture(
-        view.depth_m,
-        view.incidence_cos,
-        camera.camera_info.intrinsics,
-        camera.pose_in_base.matrix,
-        camera.sensor,
-        np.random.default_rng(0),
-        camera.frame_id,
-        0.0,
-    )
+    empty = capture(static_view(config), config.camera, np.random.default_rng(0), 0.0)
     with pytest.raises(PerceptionError, match="no towel in view"):
         detect_features(empty, grasp)
