@@ -87,7 +87,7 @@ def segment_towel(
     gu, gv = grasp_pixel
     down_camera = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
     if grasp_point_camera_m is None:
-        grasp_point_camera_m = _grasp_point_from_depth(frame, grasp_pixel, down_camera)
+        grasp_point_camera_m = _grasp_point_from_depth(frame, grasp_pixel)
     grasp = np.asarray(grasp_point_camera_m, dtype=np.float64)
     reach = k.fy_in_pixels / max(grasp[2], 0.1)
     # A coarse pass on every fourth pixel finds the towel's box; the fine pass works in it.
@@ -278,9 +278,7 @@ def _seed_window(
     return result
 
 
-def _grasp_point_from_depth(
-    frame: DepthFrame, grasp_pixel: tuple[float, float], down_camera: FloatArray
-) -> FloatArray:
+def _grasp_point_from_depth(frame: DepthFrame, grasp_pixel: tuple[float, float]) -> FloatArray:
     """Without forward kinematics: the towel's depth just below the grasp pixel."""
     depth = frame.depth_m
     h, w = depth.shape

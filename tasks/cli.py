@@ -161,8 +161,8 @@ def _features(config_path: Path, args: argparse.Namespace) -> int:
     from unfold_towel.perception.debug_image import draw_features
     from unfold_towel.perception.detect import detect_features
     from unfold_towel.robots.sim.dataset import read_depth_frame
+    from unfold_towel.tasks.hold import grasp_from_cell
     from unfold_towel.tasks.outputs import json_bytes, png_bytes, write_all
-    from unfold_towel.tasks.perception_bench import grasp_from_cell
 
     frame = read_depth_frame(args.depth, args.camera)
     point = None

@@ -18,14 +18,13 @@ from unfold_towel.configs.cell import CellConfig
 from unfold_towel.errors import PerceptionError
 from unfold_towel.geometry import (
     FloatArray,
-    invert_pose,
     point_polyline_distance,
-    transform_points,
 )
 from unfold_towel.perception.detect import detect_features
 from unfold_towel.perception.features import TowelFeatures
 from unfold_towel.robots.sim.sources import simulated_frame
 from unfold_towel.robots.sim.truth import EdgeTruth, FrameTruth
+from unfold_towel.tasks.hold import grasp_from_cell
 
 EDGE_DISTANCE_PX = 5.0
 EDGE_ANGLE_DEG = 10.0
@@ -82,13 +81,6 @@ class PerceptionBench:
 
     def as_dict(self) -> dict[str, object]:
         return asdict(self)
-
-
-def grasp_from_cell(cell: CellConfig, camera_in_base: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """The holding TCP through the camera model, as forward kinematics gives it on a cell."""
-    point = transform_points(invert_pose(camera_in_base), cell.hold.tcp_in_base.matrix[:3, 3])[0]
-    pixel = cell.camera.camera_info.intrinsics.project(point)[0]
-    return pixel, point
 
 
 def score_frame(features: TowelFeatures, truth: FrameTruth, elapsed_ms: float) -> FrameScore:

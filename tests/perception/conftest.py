@@ -9,7 +9,7 @@ from unfold_towel.configs.cell import CellConfig
 from unfold_towel.frame import DepthFrame
 from unfold_towel.perception.detect import detect_features
 from unfold_towel.perception.features import TowelFeatures
-from unfold_towel.tasks.perception_bench import grasp_from_cell
+from unfold_towel.tasks.hold import grasp_from_cell
 
 Detect = Callable[[DepthFrame], TowelFeatures]
 

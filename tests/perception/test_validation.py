@@ -13,7 +13,7 @@ from unfold_towel.frame import DepthFrame
 from unfold_towel.perception.detect import detect_features
 from unfold_towel.robots.sim.depth_camera import capture
 from unfold_towel.robots.sim.layered import layered_frame, static_view
-from unfold_towel.tasks.perception_bench import grasp_from_cell
+from unfold_towel.tasks.hold import grasp_from_cell
 
 
 @pytest.fixture(scope="module")
