@@ -21,3 +21,8 @@ class ConfigError(UnfoldTowelError):
 class PerceptionError(UnfoldTowelError):
     """A depth frame that cannot give towel features: malformed, empty, mismatched with
     its camera, or showing no towel below the gripper. The message says which."""
+
+
+class TopologyError(UnfoldTowelError):
+    """Features that cannot be read as a hanging towel: no layer closes, a junction names
+    an edge it does not touch, or the grasp pixel is off the towel. The message says which."""

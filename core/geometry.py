@@ -147,3 +147,44 @@ def point_polyline_distance(p: FloatArray, polyline: FloatArray) -> float:
     return min(
         point_segment_distance(p, polyline[i], polyline[i + 1]) for i in range(len(polyline) - 1)
     )
+
+
+def polygon_area(polygon: FloatArray) -> float:
+    """Signed area of a (k, 2) polygon: positive when counter-clockwise (x right, y up)."""
+    x, y = polygon[:, 0], polygon[:, 1]
+    return float(0.5 * (x @ np.roll(y, -1) - y @ np.roll(x, -1)))
+
+
+def convex_intersection(subject: FloatArray, clip: FloatArray) -> FloatArray:
+    """The overlap of two convex (k, 2) polygons (Sutherland-Hodgman), possibly empty.
+
+    Topology compares a few dozen triangles and quadrilaterals per configuration; a
+    general polygon library would cost more in conversions than this costs in all.
+    """
+    sign = 1.0 if polygon_area(clip) >= 0.0 else -1.0
+    result = [tuple(p) for p in subject.tolist()]
+    k = len(clip)
+    for i in range(k):
+        if not result:
+            break
+        ax, ay = float(clip[i, 0]), float(clip[i, 1])
+        bx, by = float(clip[(i + 1) % k, 0]), float(clip[(i + 1) % k, 1])
+        ex, ey = bx - ax, by - ay
+        points, result = result, []
+        sides = [sign * (ex * (py - ay) - ey * (px - ax)) for px, py in points]
+        for j, (p, s) in enumerate(zip(points, sides, strict=True)):
+            q, t = points[j - 1], sides[j - 1]
+            if s >= 0.0:
+                if t < 0.0:
+                    result.append(_crossing(q, p, t, s))
+                result.append(p)
+            elif t >= 0.0:
+                result.append(_crossing(q, p, t, s))
+    return np.array(result, dtype=np.float64).reshape(-1, 2)
+
+
+def _crossing(
+    q: tuple[float, float], p: tuple[float, float], t: float, s: float
+) -> tuple[float, float]:
+    f = t / (t - s)
+    return (q[0] + f * (p[0] - q[0]), q[1] + f * (p[1] - q[1]))

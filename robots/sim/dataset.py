@@ -27,7 +27,7 @@ from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import CameraIntrinsics
 from unfold_towel.robots.sim.truth import CornerTruth, EdgeTruth, FrameTruth, LayerTruth
 
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
 
 
 class DatasetError(UnfoldTowelError):
@@ -131,6 +131,7 @@ def read_truth(folder: Path) -> FrameTruth:
                 kind=e["kind"],
                 pixels=np.array(e["pixels"], dtype=np.float64),
                 points_in_camera=np.array(e["points_in_camera"], dtype=np.float64),
+                towel_ab=np.array(e["towel_ab"], dtype=np.float64),
                 layer=e["layer"],
             )
             for e in data["edges"]
@@ -217,6 +218,7 @@ def _truth_dict(truth: FrameTruth) -> dict[str, Any]:
                 "kind": e.kind,
                 "pixels": e.pixels.tolist(),
                 "points_in_camera": e.points_in_camera.tolist(),
+                "towel_ab": e.towel_ab.tolist(),
                 "layer": e.layer,
             }
             for e in truth.edges

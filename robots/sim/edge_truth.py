@@ -62,12 +62,14 @@ def rendered_edges(
             if len(path) < MIN_CHAIN_PX:
                 continue
             for piece in _straight_pieces(path[:, ::-1].astype(float)):
-                z = depth[np.round(piece[:, 1]).astype(int), np.round(piece[:, 0]).astype(int)]
+                rows, cols = np.round(piece[:, 1]).astype(int), np.round(piece[:, 0]).astype(int)
+                z = depth[rows, cols]
                 edges.append(
                     EdgeTruth(
                         kind=kind,
                         pixels=piece,
                         points_in_camera=intrinsics.deproject(piece, z),
+                        towel_ab=ab[rows, cols].astype(np.float64),
                         layer=-1,
                     )
                 )

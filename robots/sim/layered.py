@@ -358,6 +358,7 @@ def _visible_edges(
                         kind="fold" if piece.fold_edge[i] else "outline",
                         pixels=pixels[[start, stop - 1]],
                         points_in_camera=points,
+                        towel_ab=piece.towel_ab(xy[[start, stop - 1]]),
                         layer=index,
                     )
                 )

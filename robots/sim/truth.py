@@ -44,6 +44,8 @@ class EdgeTruth:
     """(k, 2) polyline (u, v)."""
     points_in_camera: FloatArray
     """(k, 3) the same polyline in the optical frame."""
+    towel_ab: FloatArray
+    """(k, 2) the same polyline on the unfolded towel, in the towel's (a, b) coordinates."""
     layer: int
 
 

@@ -1,0 +1,125 @@
+"""Ground-truth features and edge labels of a simulated frame, for judging topology.
+
+Topology is scored twice: on features built here from the renderer's true
+edges (the paper's hand-supplied features) and on perception's. Only the
+benchmark and the tests use this module; the pipeline never does.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from unfold_towel.geometry import FloatArray, point_polyline_distance
+from unfold_towel.perception.features import Edge, EdgeClass, EdgeKind, Junction, TowelFeatures
+from unfold_towel.robots.sim.truth import EdgeTruth, FrameTruth
+
+GRASP_ZONE_PX = 16.0
+"""True edges starting this close to the gripper's pixel run up to the grasp point."""
+JUNCTION_PX = 4.0
+MIN_EDGE_PX = 20.0
+ON_SIDE_M = 0.01
+"""A true edge lies on a side of the towel when both its ends are this close to it."""
+
+
+def truth_features(
+    truth: FrameTruth, grasp_pixel: FloatArray, grasp_point_camera_m: FloatArray, size: tuple[int, int]
+) -> TowelFeatures:
+    """The true visible edges and junctions, in perception's form (upper end first)."""
+    grasp = np.asarray(grasp_pixel, dtype=np.float64)
+    edges = []
+    for true in truth.edges:
+        pixels, points = true.pixels, true.points_in_camera
+        if pixels[0, 1] > pixels[-1, 1]:
+            pixels, points = pixels[::-1], points[::-1]
+        if np.linalg.norm(pixels[-1] - grasp) <= GRASP_ZONE_PX:
+            continue  # all of it under the fingers
+        edges.append(
+            Edge(
+                pixels=pixels,
+                points_camera_m=points,
+                edge_class=_edge_class(pixels[-1] - pixels[0]),
+                kind=EdgeKind.FOLD if true.kind == "fold" else EdgeKind.OUTLINE,
+                silhouette=False,
+                confidence=1.0,
+                reaches_grasp=bool(np.linalg.norm(pixels[0] - grasp) <= GRASP_ZONE_PX),
+            )
+        )
+    junctions = []
+    for pixel in truth.junctions:
+        if np.linalg.norm(pixel - grasp) <= GRASP_ZONE_PX:
+            continue  # the grasp point, which edges reach on their own
+        incident = tuple(
+            i for i, e in enumerate(edges) if point_polyline_distance(pixel, e.pixels) <= JUNCTION_PX
+        )
+        if len(incident) < 2:
+            continue
+        point = _nearest_point(pixel, [edges[i] for i in incident])
+        junctions.append(
+            Junction(
+                pixel=(float(pixel[0]), float(pixel[1])),
+                point_camera_m=(float(point[0]), float(point[1]), float(point[2])),
+                edges=incident,
+            )
+        )
+    g = np.asarray(grasp_point_camera_m, dtype=np.float64)
+    return TowelFeatures(
+        edges=tuple(edges),
+        junctions=tuple(junctions),
+        grasp_pixel=(float(grasp[0]), float(grasp[1])),
+        grasp_point_camera_m=(float(g[0]), float(g[1]), float(g[2])),
+        image_size=size,
+        towel_pixels=int(truth.towel_mask.sum()),
+    )
+
+
+def judged_edges(truth: FrameTruth, grasp_pixel: FloatArray) -> list[EdgeTruth]:
+    """The true edges topology is asked to label: not wholly under the fingers, and long
+    enough to be seen (the same floor as perception's benchmark)."""
+    grasp = np.asarray(grasp_pixel, dtype=np.float64)
+    return [
+        e
+        for e in truth.edges
+        if np.linalg.norm(e.pixels[[0, -1]] - grasp, axis=1).max() > GRASP_ZONE_PX
+        and float(np.sum(np.linalg.norm(np.diff(e.pixels, axis=0), axis=1))) >= MIN_EDGE_PX
+    ]
+
+
+def canonical_towel(truth: FrameTruth) -> tuple[FloatArray, tuple[float, float]]:
+    """(2, 2) matrix from the towel's (a, b) to topology's frame (x along the shorter side
+    at the held corner), and the towel's (width, height) in that frame."""
+    w, h = truth.towel_size_m
+    if w <= h:
+        return np.eye(2), (w, h)
+    return np.array([[0.0, 1.0], [1.0, 0.0]]), (h, w)
+
+
+def true_label(edge: EdgeTruth, truth: FrameTruth) -> str:
+    """The side of the unfolded towel a true edge lies on, or "fold"."""
+    swap, (width, height) = canonical_towel(truth)
+    ends = edge.towel_ab[[0, -1]] @ swap.T
+    distance = {
+        "upper": np.abs(ends[:, 1]),
+        "left": np.abs(ends[:, 0]),
+        "right": np.abs(ends[:, 0] - width),
+        "lower": np.abs(ends[:, 1] - height),
+    }
+    side = min(distance, key=lambda s: float(distance[s].max()))
+    return side if float(distance[side].max()) <= ON_SIDE_M else "fold"
+
+
+def _edge_class(direction: FloatArray) -> EdgeClass:
+    angle = np.degrees(np.arctan2(abs(direction[1]), abs(direction[0])))
+    if angle >= 70.0:
+        return EdgeClass.VERTICAL
+    if angle <= 20.0:
+        return EdgeClass.HORIZONTAL
+    return EdgeClass.LEFT if direction[0] * direction[1] < 0 else EdgeClass.RIGHT
+
+
+def _nearest_point(pixel: FloatArray, edges: list[Edge]) -> FloatArray:
+    best, best_d = edges[0].points_camera_m[0], np.inf
+    for edge in edges:
+        d = np.linalg.norm(edge.pixels - pixel, axis=1)
+        k = int(np.argmin(d))
+        if d[k] < best_d:
+            best, best_d = edge.points_camera_m[k], d[k]
+    return np.asarray(best, dtype=np.float64)

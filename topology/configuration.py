@@ -1,0 +1,491 @@
+"""Where each layer lies on the unfolded towel: rules, indicators, enumeration (Section III).
+
+The towel frame: origin at the held corner, x along the upper side (the
+shorter side at the held corner), y along the left side (the longer one),
+so the unfolded towel is [0, width] x [0, height] with width <= height and
+the lowest point, the opposite corner, at (width, height).
+
+The layer with the lowest point covers the diagonal and is fixed: its two
+edges at the lowest point give the angle alpha between the diagonal and the
+side to the image's right, and with the diagonal's length, the towel's size.
+Which of those edges is the lower side is the paper's omega test. Every other
+layer is placed one by one, as a plane-to-towel isometry:
+
+- folding axis (rule): a layer sharing an edge with a placed layer, on the
+  same side of it, is that layer folded over the edge: it is mirrored across
+  the edge. Side by side across an edge, it continues the placed layer.
+- otherwise the layer lies either as it hangs or mirrored about the diagonal
+  (the paper's left or right of the diagonal), and indicators choose.
+
+The paper's convexity rule becomes containment: a placed layer must lie in
+the towel's rectangle. Beyond the paper, two placed layers must not overlap on
+the unfolded towel (no point of a towel lies in two places); both are costs,
+and a placement far outside the rectangle is pruned. Configurations are
+enumerated depth first, cut as soon as a partial one cannot beat the ones
+kept, and ranked by the indicators less the costs.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+from unfold_towel.geometry import FloatArray, convex_intersection, polygon_area
+from unfold_towel.perception.features import EdgeKind, TowelFeatures
+from unfold_towel.topology.graph import HIDDEN, FeatureGraph
+from unfold_towel.topology.layers import Layer
+
+SIDES = ("upper", "left", "right", "lower")
+FOLD = "fold"
+KEEP = 4
+"""Configurations kept and reported: the winner and its runners-up."""
+PRUNE_OUTSIDE = 0.12
+"""A placement reaching this fraction of the diagonal outside the towel breaks convexity."""
+COST_WEIGHT = 20.0
+"""Score per unit of cost (fractions of the diagonal outside, of the area overlapped)."""
+OMEGA_SCALE_DEG = 3.0
+"""Omega difference at which the angle test casts a full vote."""
+SIDE_TOLERANCE = 0.05
+"""An edge lies on a side when both its ends are this fraction of the diagonal from it."""
+SURE_FRACTION = 0.2
+"""... and this fraction of that when perception took the edge for a fold."""
+NEIGHBOUR_PX = 6.0
+NEIGHBOUR_DEG = 10.0
+TIE = 1e-6
+ALPHA_REACH = 0.15
+"""The sides at the lowest point are measured at least this fraction of the diagonal long."""
+
+
+@dataclass(frozen=True)
+class Placement:
+    layer: int
+    to_towel: FloatArray
+    """(2, 3) affine map from hang-plane to towel coordinates."""
+    how: str
+    """"diagonal", "folding_axis", "continues", "as_hung" or "mirrored"."""
+    parent: int | None
+    """The layer it is placed against (None for the diagonal layer)."""
+
+    def apply(self, plane_xy: FloatArray) -> FloatArray:
+        result: FloatArray = plane_xy @ self.to_towel[:, :2].T + self.to_towel[:, 2]
+        return result
+
+
+@dataclass(frozen=True)
+class Configuration:
+    placements: tuple[Placement, ...]
+    """One per layer, in layer order."""
+    size_m: tuple[float, float]
+    """(width, height): the upper side and the left side."""
+    upper_side: str
+    """"right" or "left": where, seen from the camera, the upper side leaves the grasp point."""
+    score: float
+    cost: float
+    indicators: dict[str, float] = field(default_factory=dict)
+    link_labels: tuple[str, ...] = ()
+    """Per graph link: a side or "fold" ("" for links in no layer)."""
+
+    def polygon_m(self, layer: int, plane: FloatArray, layers: tuple[Layer, ...]) -> FloatArray:
+        return self.placements[layer].apply(plane[list(layers[layer].nodes)])
+
+
+@dataclass(frozen=True)
+class _Problem:
+    graph: FeatureGraph
+    layers: tuple[Layer, ...]
+    plane: FloatArray
+    """(n, 2) node positions in the hang plane."""
+    diagonal: int
+    order: tuple[int, ...]
+    fold_edges: frozenset[int]
+    diagonal_m: float
+    votes: dict[tuple[int, int], int]
+    """(layer, option index) -> the neighbourhood indicator's vote."""
+
+
+def enumerate_configurations(
+    features: TowelFeatures,
+    graph: FeatureGraph,
+    layers: tuple[Layer, ...],
+    plane: FloatArray,
+    diagonal: int,
+) -> list[Configuration]:
+    """Every consistent configuration worth keeping, best first (at most ``KEEP``)."""
+    lowest = layers[diagonal].lower
+    from_grasp = [i for i, layer in enumerate(layers) if graph.grasp in layer.nodes]
+    below = [i for i in range(len(layers)) if i not in from_grasp]
+    by_height = sorted(range(len(layers)), key=lambda i: graph.heights_m[layers[i].lower])
+    order = tuple(
+        [diagonal]
+        + [i for i in by_height if i in from_grasp and i != diagonal]
+        + [i for i in by_height if i in below and i != diagonal]
+    )
+    problem = _Problem(
+        graph=graph,
+        layers=layers,
+        plane=plane,
+        diagonal=diagonal,
+        order=order,
+        fold_edges=frozenset(
+            i for i, edge in enumerate(features.edges) if edge.kind is EdgeKind.FOLD
+        ),
+        diagonal_m=float(np.linalg.norm(plane[lowest] - plane[graph.grasp])),
+        votes={},
+    )
+    kept: list[Configuration] = []
+    alpha = _alpha(problem)
+    for upper_side in ("right", "left"):
+        to_towel, size = _diagonal_map(alpha, problem.diagonal_m, upper_side)
+        start = Placement(diagonal, to_towel, "diagonal", None)
+        _search(problem, size, upper_side, alpha, {diagonal: start}, 0.0, 0.0, kept)
+    kept.sort(key=lambda c: -c.score)
+    return kept
+
+
+def _alpha(problem: _Problem) -> float:
+    """Angle (radians) between the diagonal and the towel's side on the image's right.
+
+    At the lowest point, the edge rising to the left runs parallel to that
+    side, and the edge rising to the right is square to it. Each is measured
+    to the first corner of the diagonal layer that is well away from the lowest
+    point, so that a small fold cutting the lowest corner does not tilt it.
+    """
+    layer = problem.layers[problem.diagonal]
+    plane, lowest = problem.plane, layer.lower
+    reach = ALPHA_REACH * problem.diagonal_m
+    estimates, weights = [], []
+    for nodes, links in (
+        (layer.nodes[1:], layer.links),
+        (layer.nodes[::-1][:-1], layer.links[::-1]),
+    ):
+        far = next(
+            (k for k, n in enumerate(nodes) if np.linalg.norm(plane[n] - plane[lowest]) >= reach),
+            0,
+        )
+        vx, vy = plane[nodes[far]] - plane[lowest]
+        if vx < 0.0:
+            estimates.append(math.atan2(-vx, -vy))
+        else:
+            estimates.append(math.pi / 2 - math.atan2(vx, -vy))
+        fold = any(problem.graph.links[link].edge in problem.fold_edges for link in links[: far + 1])
+        weights.append(math.hypot(vx, vy) * (0.3 if fold else 1.0))
+    alpha = float(np.average(estimates, weights=weights))
+    return float(np.clip(alpha, math.radians(5.0), math.radians(85.0)))
+
+
+def _diagonal_map(
+    alpha: float, diagonal_m: float, upper_side: str
+) -> tuple[FloatArray, tuple[float, float]]:
+    right = np.array([math.sin(alpha), math.cos(alpha)])
+    left = np.array([-math.cos(alpha), math.sin(alpha)])
+    upper, side = (right, left) if upper_side == "right" else (left, right)
+    to_towel = np.zeros((2, 3))
+    to_towel[0, :2], to_towel[1, :2] = upper, side
+    lowest = to_towel[:, :2] @ np.array([0.0, diagonal_m])
+    return to_towel, (float(lowest[0]), float(lowest[1]))
+
+
+def _search(
+    problem: _Problem,
+    size: tuple[float, float],
+    upper_side: str,
+    alpha: float,
+    placed: dict[int, Placement],
+    cost: float,
+    votes: float,
+    kept: list[Configuration],
+) -> None:
+    remaining = [i for i in problem.order if i not in placed]
+    if not remaining:
+        _finish(problem, size, upper_side, alpha, placed, cost, votes, kept)
+        return
+    # Bound: every open choice could still win its vote, the final indicators both theirs.
+    best_possible = votes + len(remaining) + 2.0 - COST_WEIGHT * cost
+    if len(kept) >= KEEP and best_possible <= min(c.score for c in kept) + TIE:
+        return
+    layer = remaining[0]
+    options = _options(problem, layer, placed)
+    scored = []
+    for k, option in enumerate(options):
+        outside, overlap = _costs(problem, size, option, placed)
+        if outside > PRUNE_OUTSIDE and len(options) > 1:
+            continue  # convexity: the towel is a rectangle
+        vote = _neighbour_vote(problem, size, option, placed) if option.how in (
+            "as_hung",
+            "mirrored",
+        ) else 0.0
+        scored.append((outside + overlap, vote, k, option))
+    if not scored:  # every option breaks convexity: keep the least bad, penalised
+        outside, overlap = _costs(problem, size, options[0], placed)
+        scored.append((outside + overlap, 0.0, 0, options[0]))
+    scored.sort(key=lambda s: COST_WEIGHT * s[0] - s[1])
+    for extra, vote, _, option in scored:
+        _search(
+            problem,
+            size,
+            upper_side,
+            alpha,
+            {**placed, layer: option},
+            cost + extra,
+            votes + vote,
+            kept,
+        )
+
+
+def _options(problem: _Problem, layer: int, placed: dict[int, Placement]) -> list[Placement]:
+    """The placements the rules allow: definite through a common edge, else two choices."""
+    links = set(problem.layers[layer].links)
+    options: list[Placement] = []
+    for other, placement in placed.items():
+        for link in links & set(problem.layers[other].links):
+            a, b = problem.plane[problem.graph.links[link].upper], problem.plane[
+                problem.graph.links[link].lower
+            ]
+            if _same_side(problem, layer, other, a, b):
+                options.append(
+                    Placement(layer, placement.to_towel @ _reflection(a, b), "folding_axis", other)
+                )
+            else:
+                options.append(Placement(layer, placement.to_towel, "continues", other))
+    if options:
+        return _distinct(options)
+    base = placed[problem.diagonal].to_towel
+    grasp = problem.plane[problem.graph.grasp]
+    lowest = problem.plane[problem.layers[problem.diagonal].lower]
+    return [
+        Placement(layer, base, "as_hung", problem.diagonal),
+        Placement(layer, base @ _reflection(grasp, lowest), "mirrored", problem.diagonal),
+    ]
+
+
+def _reflection(a: FloatArray, b: FloatArray) -> FloatArray:
+    """(3, 3) homogeneous reflection of the plane across the line through a and b."""
+    d = (b - a) / np.linalg.norm(b - a)
+    n = np.array([-d[1], d[0]])
+    m = np.eye(3)
+    m[:2, :2] = np.eye(2) - 2.0 * np.outer(n, n)
+    m[:2, 2] = 2.0 * (a @ n) * n
+    return m
+
+
+def _same_side(problem: _Problem, i: int, j: int, a: FloatArray, b: FloatArray) -> bool:
+    d = b - a
+    sides = []
+    for layer in (i, j):
+        centre = problem.plane[list(problem.layers[layer].nodes)].mean(axis=0)
+        sides.append(d[0] * (centre[1] - a[1]) - d[1] * (centre[0] - a[0]))
+    return bool(sides[0] * sides[1] > 0.0)
+
+
+def _distinct(options: list[Placement]) -> list[Placement]:
+    result: list[Placement] = []
+    for option in options:
+        if all(not np.allclose(option.to_towel, kept.to_towel, atol=1e-3) for kept in result):
+            result.append(option)
+    return result
+
+
+def _costs(
+    problem: _Problem, size: tuple[float, float], option: Placement, placed: dict[int, Placement]
+) -> tuple[float, float]:
+    """(outside, overlap): how far the placed layer leaves the rectangle, as a fraction of
+    the diagonal, and how much of the towel it shares with layers already placed."""
+    width, height = size
+    polygon = _towel_polygon(problem, option)
+    outside = float(
+        np.max(
+            np.maximum.reduce(
+                [
+                    -polygon[:, 0],
+                    polygon[:, 0] - width,
+                    -polygon[:, 1],
+                    polygon[:, 1] - height,
+                    np.zeros(len(polygon)),
+                ]
+            )
+        )
+    )
+    area = abs(width * height)
+    overlap = 0.0
+    for other in placed.values():
+        shared = convex_intersection(_ccw(polygon), _ccw(_towel_polygon(problem, other)))
+        if len(shared) >= 3:
+            overlap += abs(polygon_area(shared))
+    return outside / problem.diagonal_m, overlap / area
+
+
+def _towel_polygon(problem: _Problem, placement: Placement) -> FloatArray:
+    return placement.apply(problem.plane[list(problem.layers[placement.layer].nodes)])
+
+
+def _ccw(polygon: FloatArray) -> FloatArray:
+    return polygon if polygon_area(polygon) >= 0.0 else polygon[::-1]
+
+
+def _neighbour_vote(
+    problem: _Problem, size: tuple[float, float], option: Placement, placed: dict[int, Placement]
+) -> float:
+    """The neighbourhood indicator: a layer lies, unfolded, against the hanging-view
+    neighbour whose edge is nearest its own in length. Silent in the paper's Fig. 7
+    exceptions: when that neighbour is the diagonal layer, or a layer folded from it that
+    covers it whole.
+    """
+    best: tuple[float, int, int] | None = None
+    for other in placed:
+        for mine, theirs in _collinear_links(problem, option.layer, other):
+            difference = abs(_link_length(problem, mine) - _link_length(problem, theirs))
+            if best is None or difference < best[0]:
+                best = (difference, other, theirs)
+    if best is None:
+        return 0.0
+    _, other, theirs = best
+    if other == problem.diagonal or _covers_diagonal(problem, other, placed):
+        return 0.0
+    link = problem.graph.links[theirs]
+    ends = placed[other].apply(problem.plane[[link.upper, link.lower]])
+    mine_polygon = _towel_polygon(problem, option)
+    gap = min(_point_segment(p, ends[0], ends[1]) for p in mine_polygon)
+    return 1.0 if gap < SIDE_TOLERANCE * problem.diagonal_m else -1.0
+
+
+def _covers_diagonal(problem: _Problem, layer: int, placed: dict[int, Placement]) -> bool:
+    placement = placed.get(layer)
+    if placement is None or placement.parent != problem.diagonal:
+        return False
+    if placement.how != "folding_axis":
+        return False
+    mine = _ccw(problem.plane[list(problem.layers[layer].nodes)])
+    diagonal = _ccw(problem.plane[list(problem.layers[problem.diagonal].nodes)])
+    shared = convex_intersection(diagonal, mine)
+    return len(shared) >= 3 and polygon_area(shared) >= 0.95 * polygon_area(diagonal)
+
+
+def _collinear_links(problem: _Problem, i: int, j: int) -> list[tuple[int, int]]:
+    """Pairs of links, one of each layer, lying along one line in the image: neighbours."""
+    pixels, links = problem.graph.pixels, problem.graph.links
+    pairs = []
+    for a in problem.layers[i].links:
+        for b in problem.layers[j].links:
+            if a == b:
+                continue
+            p0, p1 = pixels[links[a].upper], pixels[links[a].lower]
+            q0, q1 = pixels[links[b].upper], pixels[links[b].lower]
+            u, v = p1 - p0, q1 - q0
+            cos = abs(u @ v) / max(np.linalg.norm(u) * np.linalg.norm(v), 1e-9)
+            if cos < math.cos(math.radians(NEIGHBOUR_DEG)):
+                continue
+            if min(_line_distance(q, p0, p1) for q in (q0, q1)) > NEIGHBOUR_PX:
+                continue
+            pairs.append((a, b))
+    return pairs
+
+
+def _line_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    d = b - a
+    return float(abs(d[0] * (p[1] - a[1]) - d[1] * (p[0] - a[0])) / max(np.hypot(*d), 1e-9))
+
+
+def _point_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    ab = b - a
+    t = float(np.clip((p - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
+    return float(np.hypot(*(a + t * ab - p)))
+
+
+def _link_length(problem: _Problem, link: int) -> float:
+    ends = problem.plane[[problem.graph.links[link].upper, problem.graph.links[link].lower]]
+    return float(np.linalg.norm(ends[1] - ends[0]))
+
+
+def _finish(
+    problem: _Problem,
+    size: tuple[float, float],
+    upper_side: str,
+    alpha: float,
+    placed: dict[int, Placement],
+    cost: float,
+    votes: float,
+    kept: list[Configuration],
+) -> None:
+    placements = tuple(placed[i] for i in range(len(problem.layers)))
+    labels = _link_labels(problem, size, placements)
+    indicators = {
+        "neighbourhood": votes,
+        "inclination": _inclination_vote(problem, labels),
+        "omega": _omega_vote(problem, alpha, upper_side),
+    }
+    score = sum(indicators.values()) - COST_WEIGHT * cost
+    configuration = Configuration(
+        placements=placements,
+        size_m=size,
+        upper_side=upper_side,
+        score=float(score),
+        cost=float(cost),
+        indicators=indicators,
+        link_labels=labels,
+    )
+    kept.append(configuration)
+    kept.sort(key=lambda c: -c.score)
+    del kept[KEEP:]
+
+
+def _link_labels(
+    problem: _Problem, size: tuple[float, float], placements: tuple[Placement, ...]
+) -> tuple[str, ...]:
+    width, height = size
+    tolerance = SIDE_TOLERANCE * problem.diagonal_m
+    labels = [""] * len(problem.graph.links)
+    for placement in placements:
+        for link_index in problem.layers[placement.layer].links:
+            if labels[link_index]:
+                continue
+            link = problem.graph.links[link_index]
+            ends = placement.apply(problem.plane[[link.upper, link.lower]])
+            distance = {
+                "upper": np.abs(ends[:, 1]),
+                "left": np.abs(ends[:, 0]),
+                "right": np.abs(ends[:, 0] - width),
+                "lower": np.abs(ends[:, 1] - height),
+            }
+            side = min(SIDES, key=lambda s: float(distance[s].max()))
+            # Perception's fold or outline call counts, unless the geometry is beyond doubt.
+            fold = link.edge in problem.fold_edges
+            near = float(distance[side].max()) <= tolerance * (SURE_FRACTION if fold else 1.0)
+            labels[link_index] = side if near else FOLD
+    return tuple(labels)
+
+
+def _inclination_vote(problem: _Problem, labels: tuple[str, ...]) -> float:
+    """The shorter edge at the grasp point (likely the upper side) and the shorter one at
+    the lowest point (likely the lower side) incline the same way: then a configuration
+    that names them upper and lower gains a vote, one that does not loses it.
+    """
+    graph = problem.graph
+    lowest = problem.layers[problem.diagonal].lower
+    at_grasp = [i for i, link in enumerate(graph.links) if graph.grasp in (link.upper, link.lower)]
+    at_lowest = [i for i, link in enumerate(graph.links) if lowest in (link.upper, link.lower)]
+    at_grasp = [i for i in at_grasp if labels[i] and graph.links[i].edge != HIDDEN]
+    at_lowest = [i for i in at_lowest if labels[i] and graph.links[i].edge != HIDDEN]
+    if not at_grasp or len(at_lowest) < 2:
+        return 0.0
+    top = min(at_grasp, key=lambda i: _link_length(problem, i))
+    bottom = min(at_lowest, key=lambda i: _link_length(problem, i))
+    if _slope_sign(problem, top) != _slope_sign(problem, bottom):
+        return 0.0
+    return 1.0 if labels[top] == "upper" and labels[bottom] == "lower" else -1.0
+
+
+def _slope_sign(problem: _Problem, link: int) -> float:
+    dx, dy = problem.plane[problem.graph.links[link].lower] - problem.plane[
+        problem.graph.links[link].upper
+    ]
+    return math.copysign(1.0, dx * dy)
+
+
+def _omega_vote(problem: _Problem, alpha: float, upper_side: str) -> float:
+    """The angle test: at the lowest point the lower side is the edge further from the
+    diagonal (smaller omega, its complement). alpha > 45 degrees puts it on the image's
+    left, which makes the upper side at the grasp point the one on the right."""
+    margin = (math.degrees(alpha) - 45.0) / OMEGA_SCALE_DEG
+    vote = float(np.clip(margin, -1.0, 1.0))
+    return vote if upper_side == "right" else -vote

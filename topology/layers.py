@@ -1,0 +1,184 @@
+"""The towel's visible surface as overlapping flat layers (seed paper, Section II-B).
+
+The paper's iterative procedure: take the lowest corner not yet examined,
+follow its two edges up to the junctions they lead to, and close a layer:
+a triangle when those two are joined by an edge, a quadrilateral when both
+join the same higher junction. A junction is the lower corner of at most one
+layer, and one with N edges serves at most N - 1 layers. Layers overlap: a
+flap folded over the front hides part of the layer it lies on, and both are
+whole layers here, as the paper draws them.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from unfold_towel.errors import TopologyError
+from unfold_towel.geometry import polygon_area
+from unfold_towel.topology.graph import FeatureGraph
+
+LEVEL_M = 0.005
+"""Nodes closer in height than this are level: neither leads up from the other."""
+MAX_SIDE_LINKS = 6
+KINK_DEG = 25.0
+"""An outline turning less than this at a node is kinked there, not cornered."""
+
+
+@dataclass(frozen=True)
+class Layer:
+    nodes: tuple[int, ...]
+    """Corners, the lower corner first, then round the polygon."""
+    links: tuple[int, ...]
+    """links[i] joins nodes[i] and nodes[(i + 1) % len(nodes)]."""
+    shape: str
+    """"triangle" or "quadrilateral": the corners where the outline turns, not its kinks."""
+
+    @property
+    def lower(self) -> int:
+        return self.nodes[0]
+
+
+def extract_layers(graph: FeatureGraph, fold_edges: frozenset[int]) -> tuple[Layer, ...]:
+    """Every layer the procedure closes, in the order it closes them (lowest first).
+
+    A fold counts as two edges at a junction: it is where two sheets of towel turn
+    into each other, and both sheets can be layers with a corner there.
+    """
+    heights = graph.heights_m
+    budget = [
+        max(sum(1 + (graph.links[link].edge in fold_edges) for link, _ in graph.neighbours(n)) - 1, 0)
+        for n in range(len(heights))
+    ]
+    layers: list[Layer] = []
+    order = sorted(range(graph.grasp), key=lambda n: heights[n])
+    for corner in order:
+        ups = [
+            (link, other)
+            for link, other in graph.neighbours(corner)
+            if heights[other] > heights[corner] - LEVEL_M  # a level bottom edge leads on too
+        ]
+        if len(ups) < 2 or budget[corner] <= 0:
+            continue
+        ups.sort(key=lambda up: _bearing(graph, corner, up[1]))
+        # Widest pair first: a corner's outermost edges bound the layer it is lowest in.
+        pairs = sorted(
+            itertools.combinations(range(len(ups)), 2), key=lambda ij: ij[0] - ij[1]
+        )
+        for i, j in pairs:
+            layer = _close(graph, corner, ups[i], ups[j], budget)
+            if layer is not None:
+                layers.append(layer)
+                for node in layer.nodes:
+                    budget[node] -= 1
+                break
+    if not layers:
+        raise TopologyError(
+            f"the features form no layer: {len(graph.links)} edge stretches between "
+            f"{len(heights) - 1} junctions and the grasp point close no triangle or quadrilateral"
+        )
+    return tuple(layers)
+
+
+def _close(
+    graph: FeatureGraph,
+    corner: int,
+    left: tuple[int, int],
+    right: tuple[int, int],
+    budget: list[int],
+) -> Layer | None:
+    """The layer above ``corner`` between two of its edges, if the edges close one.
+
+    Each side climbs from the corner through junctions that are not corners of
+    this layer (a junction part-way along its edge, where a nearer layer's edge
+    ends against it; a kink where a fold cuts a corner). Of the ways the two sides
+    close, the widest is the layer: its outline is outermost, and the edges of
+    nearer layers lie inside it.
+    """
+    best: tuple[float, list[int], list[int]] | None = None
+    for left_nodes, left_links in _sides(graph, left):
+        for right_nodes, right_links in _sides(graph, right):
+            closed = _join(graph, corner, left_nodes, left_links, right_nodes, right_links)
+            if closed is None:
+                continue
+            nodes, links = closed
+            if len(nodes) < 3 or len(set(nodes)) != len(nodes):
+                continue
+            if any(budget[n] <= 0 for n in nodes):
+                continue
+            area = _area(graph, nodes)
+            if best is None or area > best[0]:
+                best = (area, nodes, links)
+    if best is None:
+        return None
+    _, nodes, links = best
+    return Layer(nodes=tuple(nodes), links=tuple(links), shape=_shape(graph, nodes))
+
+
+def _sides(graph: FeatureGraph, first: tuple[int, int]) -> list[tuple[list[int], list[int]]]:
+    """Every way up from a corner that starts along ``first``: (nodes, links) climbing."""
+    heights = graph.heights_m
+    found: list[tuple[list[int], list[int]]] = []
+    stack = [([first[1]], [first[0]])]
+    while stack:
+        nodes, links = stack.pop()
+        found.append((nodes, links))
+        node = nodes[-1]
+        if node == graph.grasp or len(links) >= MAX_SIDE_LINKS:
+            continue
+        for link, other in graph.neighbours(node):
+            if other not in nodes and heights[other] > heights[node] + LEVEL_M:
+                stack.append(([*nodes, other], [*links, link]))
+    return found
+
+
+def _join(
+    graph: FeatureGraph,
+    corner: int,
+    left_nodes: list[int],
+    left_links: list[int],
+    right_nodes: list[int],
+    right_links: list[int],
+) -> tuple[list[int], list[int]] | None:
+    """The polygon two sides close: meeting at one node, joined by an edge, or both
+    joined to one higher node."""
+    a, b = left_nodes[-1], right_nodes[-1]
+    down = right_nodes[::-1][1:]
+    if a == b:
+        return [corner, *left_nodes, *down], [*left_links, *right_links[::-1]]
+    at_a = {other: link for link, other in graph.neighbours(a) if link != left_links[-1]}
+    at_b = {other: link for link, other in graph.neighbours(b) if link != right_links[-1]}
+    if b in at_a:
+        return [corner, *left_nodes, b, *down], [*left_links, at_a[b], *right_links[::-1]]
+    heights = graph.heights_m
+    tops = [c for c in set(at_a) & set(at_b) if heights[c] > heights[corner] + LEVEL_M]
+    if not tops:
+        return None
+    top = max(tops, key=lambda c: heights[c])
+    return (
+        [corner, *left_nodes, top, b, *down],
+        [*left_links, at_a[top], at_b[top], *right_links[::-1]],
+    )
+
+
+def _area(graph: FeatureGraph, nodes: list[int]) -> float:
+    return abs(polygon_area(graph.pixels[nodes]))
+
+
+def _shape(graph: FeatureGraph, nodes: list[int]) -> str:
+    points = graph.pixels[nodes]
+    turns = 0
+    for k in range(len(points)):
+        a, b = points[k] - points[k - 1], points[(k + 1) % len(points)] - points[k]
+        cos = float(a @ b) / max(float(np.linalg.norm(a) * np.linalg.norm(b)), 1e-9)
+        turns += math.degrees(math.acos(max(-1.0, min(1.0, cos)))) > KINK_DEG
+    return "triangle" if turns <= 3 else "quadrilateral"
+
+
+def _bearing(graph: FeatureGraph, origin: int, node: int) -> float:
+    """Direction from ``origin`` to ``node`` in the image, clockwise from straight left."""
+    du, dv = graph.pixels[node] - graph.pixels[origin]
+    return math.atan2(-dv, -du) % (2 * math.pi)
