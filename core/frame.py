@@ -37,3 +37,10 @@ class DepthFrame:
                 f"depth image is {shape[1]}x{shape[0]} pixels but the intrinsics "
                 f"describe {expected[1]}x{expected[0]}"
             )
+
+    def points_camera_m(self) -> npt.NDArray[np.float64]:
+        """(h, w, 3) every pixel's point in the optical frame (z = 0 where depth is 0)."""
+        h, w = self.depth_m.shape
+        v, u = np.mgrid[0:h, 0:w]
+        pixels = np.stack([u.ravel(), v.ravel()], axis=1)
+        return self.intrinsics.deproject(pixels, self.depth_m.ravel()).reshape(h, w, 3)

@@ -14,7 +14,10 @@ from collections.abc import Sequence
 from importlib import resources
 from pathlib import Path
 
+import numpy as np
 from unfold_towel.errors import ConfigError, UnfoldTowelError
+from unfold_towel.frame import DepthFrame
+from unfold_towel.geometry import FloatArray
 
 EXIT_OK = 0
 EXIT_USAGE = 2
@@ -44,12 +47,17 @@ def _parser() -> argparse.ArgumentParser:
     )
     commands = parser.add_subparsers(dest="command")
     bench = commands.add_parser("bench", help="run a benchmark and print its numbers")
-    bench.add_argument("suite", choices=["arms", "sim", "perception"])
+    bench.add_argument("suite", choices=["arms", "sim", "perception", "topology"])
     bench.add_argument(
-        "--count", type=int, default=None, help="cases (arms: 200, sim: 20, perception: 500)"
+        "--count",
+        type=int,
+        default=None,
+        help="cases (arms: 200, sim: 20, perception: 500, topology: 500)",
     )
     bench.add_argument(
-        "--source", default="layered", help="perception frames: layered (default) or physics"
+        "--source",
+        default="layered",
+        help="perception and topology frames: layered (default) or physics",
     )
     bench.add_argument("--seed", type=int, default=0)
     bench.add_argument("--json", action="store_true", help="print one JSON object on the last line")
@@ -73,6 +81,19 @@ def _parser() -> argparse.ArgumentParser:
         help="U,V where gripper A holds the towel (default: the cell's hold pose projected)",
     )
     features.add_argument("--config", type=Path, default=None, dest="bench_config")
+    infer = commands.add_parser(
+        "infer", help="perception and topology on a recorded frame: layers, labels, grasp target"
+    )
+    infer.add_argument("--depth", type=Path, required=True, help="16-bit depth PNG, mm")
+    infer.add_argument("--camera", type=Path, required=True, help="the frame's camera YAML")
+    infer.add_argument("--out", type=Path, required=True, help="RESULT.json to write")
+    infer.add_argument("--debug-png", type=Path, default=None, help="picture of the analysis")
+    infer.add_argument(
+        "--grasp-pixel",
+        default=None,
+        help="U,V where gripper A holds the towel (default: the cell's hold pose projected)",
+    )
+    infer.add_argument("--config", type=Path, default=None, dest="bench_config")
     return parser
 
 
@@ -84,6 +105,8 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _bench(config_path, args.suite, args.count, args.seed, args.json, args.source)
         if args.command == "features":
             return _features(config_path, args)
+        if args.command == "infer":
+            return _infer(config_path, args)
         if args.command == "simulate":
             return _simulate(config_path, args.source, args.seed, args.count, args.out)
         if args.check:
@@ -118,8 +141,12 @@ def _bench(
 ) -> int:
     from unfold_towel.configs.cell import load_cell
 
-    count = {"arms": 200, "sim": 20, "perception": 500}[suite] if count is None else count
-    problem = _frames_usage(source if suite == "perception" else None, count)
+    count = (
+        {"arms": 200, "sim": 20, "perception": 500, "topology": 500}[suite]
+        if count is None
+        else count
+    )
+    problem = _frames_usage(source if suite in ("perception", "topology") else None, count)
     if problem:
         print(f"unfold-towel: {problem}", file=sys.stderr)
         return EXIT_USAGE
@@ -134,10 +161,14 @@ def _bench(
         from unfold_towel.robots.sim.bench import as_dict, run_sim_bench
 
         result = as_dict(run_sim_bench(config, count, seed))
-    else:
+    elif suite == "perception":
         from unfold_towel.tasks.perception_bench import run_perception_bench
 
         result = run_perception_bench(config, source, count, seed).as_dict()
+    else:
+        from unfold_towel.tasks.topology_bench import run_topology_bench
+
+        result = run_topology_bench(config, source, count, seed).as_dict()
     if not as_json:
         for key, value in result.items():
             print(f"{key:>24}: {value}")
@@ -157,20 +188,13 @@ def _frames_usage(source: str | None, count: int) -> str | None:
 
 
 def _features(config_path: Path, args: argparse.Namespace) -> int:
-    from unfold_towel.configs.cell import load_cell
     from unfold_towel.perception.debug_image import draw_features
     from unfold_towel.perception.detect import detect_features
     from unfold_towel.robots.sim.dataset import read_depth_frame
-    from unfold_towel.tasks.hold import grasp_from_cell
     from unfold_towel.tasks.outputs import json_bytes, png_bytes, write_all
 
     frame = read_depth_frame(args.depth, args.camera)
-    point = None
-    if args.grasp_pixel is None:
-        pixel, point = grasp_from_cell(load_cell(config_path), frame.camera_in_base)
-        grasp = (float(pixel[0]), float(pixel[1]))
-    else:
-        grasp = _pixel_argument(args.grasp_pixel)
+    grasp, point = _grasp(config_path, args.grasp_pixel, frame)
     features = detect_features(frame, grasp, point)
     files = {args.out: json_bytes(features.to_dict())}
     if args.debug_png:
@@ -181,6 +205,56 @@ def _features(config_path: Path, args: argparse.Namespace) -> int:
         f"{features.towel_pixels} towel pixels"
     )
     return EXIT_OK
+
+
+def _infer(config_path: Path, args: argparse.Namespace) -> int:
+    from unfold_towel.robots.sim.dataset import read_depth_frame
+    from unfold_towel.tasks.infer import infer
+    from unfold_towel.tasks.outputs import json_bytes, png_bytes, write_all
+    from unfold_towel.topology.debug_image import draw_topology
+
+    frame = read_depth_frame(args.depth, args.camera)
+    grasp, point = _grasp(config_path, args.grasp_pixel, frame)
+    inference = infer(frame, grasp, point)
+    result = inference.result
+    files = {args.out: json_bytes(result.to_dict())}
+    if args.debug_png:
+        picture = draw_topology(frame.depth_m, result, inference.towel_xy_m)
+        files[args.debug_png] = png_bytes(picture)
+    write_all(files)  # all or nothing
+    analysis = result.analysis
+    width, height = analysis.best.size_m
+    target = (
+        "no grasp target"
+        if result.grasp is None
+        else f"grasp at ({result.grasp.pixel[0]:.0f}, {result.grasp.pixel[1]:.0f}), "
+        f"{result.grasp.distance_to_corner_m * 100:.0f} cm from the {result.grasp.corner} corner"
+    )
+    print(
+        f"{args.out}: {len(analysis.layers)} layers, {len(analysis.configurations)} "
+        f"configurations{' (tie)' if analysis.tied else ''}, towel {width:.2f} x {height:.2f} m, "
+        f"{target}{', regrasp proposed' if result.regrasp else ''}"
+    )
+    return EXIT_OK
+
+
+def _grasp(
+    config_path: Path, grasp_pixel: str | None, frame: DepthFrame
+) -> tuple[tuple[float, float], FloatArray | None]:
+    """The grasp pixel given, or the cell's hold pose through the frame's camera pose (its
+    3D point then known too)."""
+    from unfold_towel.configs.cell import load_cell
+    from unfold_towel.robots.sim.dataset import LEVEL_CAMERA_IN_BASE
+    from unfold_towel.tasks.hold import grasp_from_cell
+
+    if grasp_pixel is not None:
+        return _pixel_argument(grasp_pixel), None
+    if np.array_equal(frame.camera_in_base, LEVEL_CAMERA_IN_BASE):
+        raise ConfigError(
+            "--grasp-pixel", "the camera file gives no camera_in_base: pass U,V of the grasp"
+        )
+    pixel, point = grasp_from_cell(load_cell(config_path), frame.camera_in_base)
+    return (float(pixel[0]), float(pixel[1])), point
 
 
 def _pixel_argument(text: str) -> tuple[float, float]:

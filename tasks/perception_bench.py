@@ -86,7 +86,7 @@ class PerceptionBench:
 def score_frame(features: TowelFeatures, truth: FrameTruth, elapsed_ms: float) -> FrameScore:
     grasp = np.asarray(features.grasp_pixel, dtype=float)
     detected = [e.pixels for e in features.edges]
-    wanted = _wanted_edges(truth, grasp)
+    wanted = wanted_edges(truth, grasp)
     truth_lines = [e.pixels for e in truth.edges]
     found = sum(_covered(e.pixels, detected, grasp) >= COVERED_FRACTION for e in wanted)
     correct = 0
@@ -134,7 +134,7 @@ def run_perception_bench(cell: CellConfig, source: str, count: int, seed: int) -
             features = detect_features(frame, (float(pixel[0]), float(pixel[1])), point)
         except PerceptionError:  # scored as a frame with nothing right
             failed += 1
-            wanted = _wanted_edges(truth, pixel)
+            wanted = wanted_edges(truth, pixel)
             true_junctions = len(_wanted_junctions(truth, wanted, pixel))
             scores.append(FrameScore(len(wanted), 0, 0, 0, true_junctions, 0, 0, 0, 0, 0.0))
             continue
@@ -171,13 +171,13 @@ def _floor_ms(depth_m: np.ndarray) -> float:
     return (time.perf_counter() - start) * 1000.0
 
 
-def _wanted_edges(truth: FrameTruth, grasp_pixel: FloatArray) -> list[EdgeTruth]:
+def wanted_edges(truth: FrameTruth, grasp_pixel: FloatArray) -> list[EdgeTruth]:
     """True edges with at least 20 px visible outside the grasp zone, inside which the
     fingers hide how the towel meets them."""
     return [
         e
         for e in truth.edges
-        if (_outside(_samples(e.pixels)[0], grasp_pixel)).sum() >= MIN_TRUE_EDGE_PX
+        if (_outside(polyline_samples(e.pixels)[0], grasp_pixel)).sum() >= MIN_TRUE_EDGE_PX
     ]
 
 
@@ -230,7 +230,7 @@ def _near_any(point: FloatArray, others: FloatArray, radius: float) -> bool:
     return bool(len(others)) and float(np.min(np.linalg.norm(others - point, axis=1))) <= radius
 
 
-def _samples(polyline: FloatArray) -> tuple[FloatArray, FloatArray]:
+def polyline_samples(polyline: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Points every pixel along a polyline, with the unit direction at each."""
     points, directions = [], []
     for a, b in itertools.pairwise(polyline):
@@ -249,7 +249,7 @@ def _samples(polyline: FloatArray) -> tuple[FloatArray, FloatArray]:
 def _covered(polyline: FloatArray, others: list[FloatArray], grasp_pixel: FloatArray) -> float:
     """Fraction of a polyline's length outside the grasp zone lying within 5 px and
     10 degrees of another polyline (1 when none of it is outside)."""
-    points, directions = _samples(polyline)
+    points, directions = polyline_samples(polyline)
     keep = _outside(points, grasp_pixel)
     points, directions = points[keep], directions[keep]
     if not len(points):

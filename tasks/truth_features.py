@@ -9,19 +9,25 @@ from __future__ import annotations
 
 import numpy as np
 from unfold_towel.geometry import FloatArray, point_polyline_distance
-from unfold_towel.perception.features import Edge, EdgeClass, EdgeKind, Junction, TowelFeatures
+from unfold_towel.perception.assembly import classify
+from unfold_towel.perception.features import Edge, EdgeKind, Junction, TowelFeatures
+from unfold_towel.perception.params import PerceptionParams
 from unfold_towel.robots.sim.truth import EdgeTruth, FrameTruth
 
+DOWN = np.array([0.0, 1.0])
+CLASS_TOLERANCE_DEG = PerceptionParams().class_tolerance_deg
 GRASP_ZONE_PX = 16.0
 """True edges starting this close to the gripper's pixel run up to the grasp point."""
 JUNCTION_PX = 4.0
-MIN_EDGE_PX = 20.0
 ON_SIDE_M = 0.01
 """A true edge lies on a side of the towel when both its ends are this close to it."""
 
 
 def truth_features(
-    truth: FrameTruth, grasp_pixel: FloatArray, grasp_point_camera_m: FloatArray, size: tuple[int, int]
+    truth: FrameTruth,
+    grasp_pixel: FloatArray,
+    grasp_point_camera_m: FloatArray,
+    size: tuple[int, int],
 ) -> TowelFeatures:
     """The true visible edges and junctions, in perception's form (upper end first)."""
     grasp = np.asarray(grasp_pixel, dtype=np.float64)
@@ -36,7 +42,7 @@ def truth_features(
             Edge(
                 pixels=pixels,
                 points_camera_m=points,
-                edge_class=_edge_class(pixels[-1] - pixels[0]),
+                edge_class=classify(pixels[-1] - pixels[0], DOWN, CLASS_TOLERANCE_DEG),
                 kind=EdgeKind.FOLD if true.kind == "fold" else EdgeKind.OUTLINE,
                 silhouette=False,
                 confidence=1.0,
@@ -48,7 +54,9 @@ def truth_features(
         if np.linalg.norm(pixel - grasp) <= GRASP_ZONE_PX:
             continue  # the grasp point, which edges reach on their own
         incident = tuple(
-            i for i, e in enumerate(edges) if point_polyline_distance(pixel, e.pixels) <= JUNCTION_PX
+            i
+            for i, e in enumerate(edges)
+            if point_polyline_distance(pixel, e.pixels) <= JUNCTION_PX
         )
         if len(incident) < 2:
             continue
@@ -69,18 +77,6 @@ def truth_features(
         image_size=size,
         towel_pixels=int(truth.towel_mask.sum()),
     )
-
-
-def judged_edges(truth: FrameTruth, grasp_pixel: FloatArray) -> list[EdgeTruth]:
-    """The true edges topology is asked to label: not wholly under the fingers, and long
-    enough to be seen (the same floor as perception's benchmark)."""
-    grasp = np.asarray(grasp_pixel, dtype=np.float64)
-    return [
-        e
-        for e in truth.edges
-        if np.linalg.norm(e.pixels[[0, -1]] - grasp, axis=1).max() > GRASP_ZONE_PX
-        and float(np.sum(np.linalg.norm(np.diff(e.pixels, axis=0), axis=1))) >= MIN_EDGE_PX
-    ]
 
 
 def canonical_towel(truth: FrameTruth) -> tuple[FloatArray, tuple[float, float]]:
@@ -104,15 +100,6 @@ def true_label(edge: EdgeTruth, truth: FrameTruth) -> str:
     }
     side = min(distance, key=lambda s: float(distance[s].max()))
     return side if float(distance[side].max()) <= ON_SIDE_M else "fold"
-
-
-def _edge_class(direction: FloatArray) -> EdgeClass:
-    angle = np.degrees(np.arctan2(abs(direction[1]), abs(direction[0])))
-    if angle >= 70.0:
-        return EdgeClass.VERTICAL
-    if angle <= 20.0:
-        return EdgeClass.HORIZONTAL
-    return EdgeClass.LEFT if direction[0] * direction[1] < 0 else EdgeClass.RIGHT
 
 
 def _nearest_point(pixel: FloatArray, edges: list[Edge]) -> FloatArray:

@@ -54,7 +54,9 @@ class Analysis:
         for i, link in enumerate(self.graph.links):
             label = configuration.link_labels[i]
             if label and link.edge != HIDDEN:
-                length = float(np.linalg.norm(self.plane_xy[link.upper] - self.plane_xy[link.lower]))
+                length = float(
+                    np.linalg.norm(self.plane_xy[link.upper] - self.plane_xy[link.lower])
+                )
                 votes[link.edge][label] += length
         return {e: max(v, key=lambda k: v[k]) for e, v in sorted(votes.items())}
 
@@ -62,14 +64,14 @@ class Analysis:
         return configuration.polygon_m(layer, self.plane_xy, self.layers)
 
 
-def analyse(
-    features: TowelFeatures, gravity_camera: FloatArray = LEVEL_GRAVITY_CAMERA
-) -> Analysis:
+def analyse(features: TowelFeatures, gravity_camera: FloatArray = LEVEL_GRAVITY_CAMERA) -> Analysis:
     """Sections II-B and III of the seed paper on one feature set."""
     width, height = features.image_size
     gu, gv = features.grasp_pixel
     if not (0.0 <= gu < width and 0.0 <= gv < height):
-        raise TopologyError(f"grasp pixel ({gu:.0f}, {gv:.0f}) is outside the {width}x{height} image")
+        raise TopologyError(
+            f"grasp pixel ({gu:.0f}, {gv:.0f}) is outside the {width}x{height} image"
+        )
     if not features.edges:
         raise TopologyError("no edges: the features form no layer")
     if not any(edge.reaches_grasp for edge in features.edges):

@@ -31,7 +31,12 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
-from unfold_towel.geometry import FloatArray, convex_intersection, polygon_area
+from unfold_towel.geometry import (
+    FloatArray,
+    convex_intersection,
+    point_segment_distance,
+    polygon_area,
+)
 from unfold_towel.perception.features import EdgeKind, TowelFeatures
 from unfold_towel.topology.graph import HIDDEN, FeatureGraph
 from unfold_towel.topology.layers import Layer
@@ -168,7 +173,9 @@ def _alpha(problem: _Problem) -> float:
             estimates.append(math.atan2(-vx, -vy))
         else:
             estimates.append(math.pi / 2 - math.atan2(vx, -vy))
-        fold = any(problem.graph.links[link].edge in problem.fold_edges for link in links[: far + 1])
+        fold = any(
+            problem.graph.links[link].edge in problem.fold_edges for link in links[: far + 1]
+        )
         weights.append(math.hypot(vx, vy) * (0.3 if fold else 1.0))
     alpha = float(np.average(estimates, weights=weights))
     return float(np.clip(alpha, math.radians(5.0), math.radians(85.0)))
@@ -211,10 +218,15 @@ def _search(
         outside, overlap = _costs(problem, size, option, placed)
         if outside > PRUNE_OUTSIDE and len(options) > 1:
             continue  # convexity: the towel is a rectangle
-        vote = _neighbour_vote(problem, size, option, placed) if option.how in (
-            "as_hung",
-            "mirrored",
-        ) else 0.0
+        vote = (
+            _neighbour_vote(problem, size, option, placed)
+            if option.how
+            in (
+                "as_hung",
+                "mirrored",
+            )
+            else 0.0
+        )
         scored.append((outside + overlap, vote, k, option))
     if not scored:  # every option breaks convexity: keep the least bad, penalised
         outside, overlap = _costs(problem, size, options[0], placed)
@@ -239,9 +251,10 @@ def _options(problem: _Problem, layer: int, placed: dict[int, Placement]) -> lis
     options: list[Placement] = []
     for other, placement in placed.items():
         for link in links & set(problem.layers[other].links):
-            a, b = problem.plane[problem.graph.links[link].upper], problem.plane[
-                problem.graph.links[link].lower
-            ]
+            a, b = (
+                problem.plane[problem.graph.links[link].upper],
+                problem.plane[problem.graph.links[link].lower],
+            )
             if _same_side(problem, layer, other, a, b):
                 options.append(
                     Placement(layer, placement.to_towel @ _reflection(a, b), "folding_axis", other)
@@ -345,7 +358,7 @@ def _neighbour_vote(
     link = problem.graph.links[theirs]
     ends = placed[other].apply(problem.plane[[link.upper, link.lower]])
     mine_polygon = _towel_polygon(problem, option)
-    gap = min(_point_segment(p, ends[0], ends[1]) for p in mine_polygon)
+    gap = min(point_segment_distance(p, ends[0], ends[1]) for p in mine_polygon)
     return 1.0 if gap < SIDE_TOLERANCE * problem.diagonal_m else -1.0
 
 
@@ -384,12 +397,6 @@ def _collinear_links(problem: _Problem, i: int, j: int) -> list[tuple[int, int]]
 def _line_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
     d = b - a
     return float(abs(d[0] * (p[1] - a[1]) - d[1] * (p[0] - a[0])) / max(np.hypot(*d), 1e-9))
-
-
-def _point_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
-    ab = b - a
-    t = float(np.clip((p - a) @ ab / max(ab @ ab, 1e-12), 0.0, 1.0))
-    return float(np.hypot(*(a + t * ab - p)))
 
 
 def _link_length(problem: _Problem, link: int) -> float:
@@ -476,9 +483,10 @@ def _inclination_vote(problem: _Problem, labels: tuple[str, ...]) -> float:
 
 
 def _slope_sign(problem: _Problem, link: int) -> float:
-    dx, dy = problem.plane[problem.graph.links[link].lower] - problem.plane[
-        problem.graph.links[link].upper
-    ]
+    dx, dy = (
+        problem.plane[problem.graph.links[link].lower]
+        - problem.plane[problem.graph.links[link].upper]
+    )
     return math.copysign(1.0, dx * dy)
 
 

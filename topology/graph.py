@@ -9,6 +9,7 @@ the sides from which layers are closed.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -98,7 +99,7 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
     links: list[Link] = []
     for e, stops in enumerate(along):
         nodes = [k for _, k in sorted(stops)]
-        for a, b in zip(nodes, nodes[1:], strict=False):
+        for a, b in itertools.pairwise(nodes):
             if a == b or np.linalg.norm(pixels[a] - pixels[b]) < SAME_NODE_PX:
                 continue
             upper, lower = (a, b) if heights[a] >= heights[b] else (b, a)
@@ -110,13 +111,15 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
     for node in sorted({n for n in ends if n != grasp}):
         if sum(node in (link.upper, link.lower) for link in links) == 1:
             links.append(Link(edge=HIDDEN, upper=grasp, lower=node))
-    return FeatureGraph(pixels=pixels, points_camera_m=points, heights_m=heights, links=tuple(links))
+    return FeatureGraph(
+        pixels=pixels, points_camera_m=points, heights_m=heights, links=tuple(links)
+    )
 
 
 def _position_on(polyline: FloatArray, point: FloatArray) -> tuple[float, float]:
     """Arc length along ``polyline`` of the point nearest ``point``, and the distance to it."""
     best_s, best_d, travelled = 0.0, np.inf, 0.0
-    for a, b in zip(polyline[:-1], polyline[1:], strict=True):
+    for a, b in itertools.pairwise(polyline):
         ab = b - a
         length = float(np.hypot(ab[0], ab[1]))
         t = 0.0 if length == 0.0 else float(np.clip((point - a) @ ab / length**2, 0.0, 1.0))

@@ -35,9 +35,8 @@ class HangPlane:
     @property
     def normal(self) -> FloatArray:
         """(3,) unit normal towards the camera."""
-        n = np.cross(self.down, self.across)
-        result: FloatArray = n if n @ self.origin_camera_m < 0.0 else -n
-        return result
+        n: FloatArray = np.cross(self.down, self.across).astype(np.float64)
+        return n if float(n @ self.origin_camera_m) < 0.0 else -n
 
 
 def hang_plane(grasp: FloatArray, lowest: FloatArray, surface: FloatArray) -> HangPlane:

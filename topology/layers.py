@@ -16,7 +16,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-
 from unfold_towel.errors import TopologyError
 from unfold_towel.geometry import polygon_area
 from unfold_towel.topology.graph import FeatureGraph
@@ -50,7 +49,10 @@ def extract_layers(graph: FeatureGraph, fold_edges: frozenset[int]) -> tuple[Lay
     """
     heights = graph.heights_m
     budget = [
-        max(sum(1 + (graph.links[link].edge in fold_edges) for link, _ in graph.neighbours(n)) - 1, 0)
+        max(
+            sum(1 + (graph.links[link].edge in fold_edges) for link, _ in graph.neighbours(n)) - 1,
+            0,
+        )
         for n in range(len(heights))
     ]
     layers: list[Layer] = []
@@ -65,9 +67,7 @@ def extract_layers(graph: FeatureGraph, fold_edges: frozenset[int]) -> tuple[Lay
             continue
         ups.sort(key=lambda up: _bearing(graph, corner, up[1]))
         # Widest pair first: a corner's outermost edges bound the layer it is lowest in.
-        pairs = sorted(
-            itertools.combinations(range(len(ups)), 2), key=lambda ij: ij[0] - ij[1]
-        )
+        pairs = sorted(itertools.combinations(range(len(ups)), 2), key=lambda ij: ij[0] - ij[1])
         for i, j in pairs:
             layer = _close(graph, corner, ups[i], ups[j], budget)
             if layer is not None:

@@ -28,6 +28,11 @@ from unfold_towel.geometry import CameraIntrinsics
 from unfold_towel.robots.sim.truth import CornerTruth, EdgeTruth, FrameTruth, LayerTruth
 
 FORMAT_VERSION = 2
+LEVEL_CAMERA_IN_BASE = np.array(
+    [[0.0, 0.0, 1.0, 0.0], [-1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.0], [0.0, 0.0, 0.0, 1.0]]
+)
+"""A level camera at the base origin, looking along x: for camera files that give no pose,
+taken to mean the image's down is gravity's."""
 
 
 class DatasetError(UnfoldTowelError):
@@ -79,7 +84,10 @@ def read_depth_frame(depth_png: Path, camera_yaml: Path) -> DepthFrame:
     try:
         camera = yaml.safe_load(camera_yaml.read_text())
         info = CameraInfo.model_validate(camera["camera_info"])
-        camera_in_base = np.array(camera["camera_in_base"], dtype=np.float64).reshape(4, 4)
+        pose = camera.get("camera_in_base")
+        camera_in_base = (
+            LEVEL_CAMERA_IN_BASE if pose is None else np.array(pose, dtype=np.float64).reshape(4, 4)
+        )
         frame_id, stamp_s = str(camera["frame_id"]), float(camera["stamp_s"])
     except OSError as error:
         raise DatasetError(f"cannot read camera file {camera_yaml}: {error.strerror}") from None

@@ -1,0 +1,60 @@
+"""``unfold-towel infer``: perception and topology on one recorded frame, timed by stage.
+
+The one place that joins the two rooms for an offline frame; the command line
+only reads and writes files around it.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, replace
+
+import numpy as np
+import numpy.typing as npt
+from unfold_towel.frame import DepthFrame
+from unfold_towel.geometry import FloatArray
+from unfold_towel.perception.detect import detect_features
+from unfold_towel.perception.features import TowelFeatures
+from unfold_towel.perception.params import PerceptionParams
+from unfold_towel.perception.segmentation import segment_towel
+from unfold_towel.topology.result import TopologyResult, infer_topology
+from unfold_towel.topology.surface import towel_coordinates
+
+
+@dataclass(frozen=True)
+class Inference:
+    features: TowelFeatures
+    result: TopologyResult
+    towel_xy_m: npt.NDArray[np.float32]
+    """(h, w, 2) estimated towel coordinates of every visible towel pixel, NaN elsewhere."""
+
+
+def gravity_in_camera(frame: DepthFrame) -> FloatArray:
+    """Gravity in the optical frame, from the camera's pose in the (z-up) base frame."""
+    down: FloatArray = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+    return down
+
+
+def infer(
+    frame: DepthFrame, grasp_pixel: tuple[float, float], grasp_point: FloatArray | None
+) -> Inference:
+    start = time.perf_counter()
+    features = detect_features(frame, grasp_pixel, grasp_point)
+    perceived = time.perf_counter()
+    result = infer_topology(features, gravity_in_camera(frame))
+    analysed = time.perf_counter()
+    mask = segment_towel(frame, grasp_pixel, grasp_point, PerceptionParams()).mask
+    towel_xy = towel_coordinates(
+        result.analysis, result.analysis.best, frame.points_camera_m(), mask
+    )
+    done = time.perf_counter()
+    timed = replace(
+        result,
+        time_ms={
+            "perception": (perceived - start) * 1000.0,
+            **result.time_ms,
+            "topology": (analysed - perceived) * 1000.0,
+            "towel_coordinates": (done - analysed) * 1000.0,
+        },
+    )
+    return Inference(features=features, result=timed, towel_xy_m=towel_xy)

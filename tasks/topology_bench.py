@@ -1,0 +1,331 @@
+"""``unfold-towel bench topology``: configurations, labels and grasp targets against truth.
+
+Each frame is analysed twice: from features built out of the renderer's
+true edges (the paper's hand-supplied features) and from perception's. A
+configuration is correct when every true edge that perception's benchmark
+asks for is covered by edges carrying its true label (the side of the
+unfolded towel it lies on, or fold). Towels within 6% of square are judged up
+to the swap of the upper side with the left one, which no measurement of a
+square can tell apart (the paper's omega test ties there too).
+
+The grasp target is scored on the unfolded towel: its distance to the nearer
+corner next to the held one, less the same for the best visible pinchable
+point (the oracle, from the true edges, under the same rules of clearance).
+Three baselines pick from the true outline in the same frames.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+from unfold_towel.configs.cell import CellConfig
+from unfold_towel.errors import PerceptionError, TopologyError
+from unfold_towel.frame import DepthFrame
+from unfold_towel.geometry import FloatArray
+from unfold_towel.perception.detect import detect_features
+from unfold_towel.perception.features import TowelFeatures
+from unfold_towel.robots.sim.sources import simulated_frame
+from unfold_towel.robots.sim.truth import EdgeTruth, FrameTruth
+from unfold_towel.tasks.drawn_features import fan_features
+from unfold_towel.tasks.hold import grasp_from_cell
+from unfold_towel.tasks.perception_bench import (
+    EDGE_ANGLE_DEG,
+    EDGE_DISTANCE_PX,
+    GRASP_ZONE_PX,
+    polyline_samples,
+    wanted_edges,
+)
+from unfold_towel.tasks.truth_features import canonical_towel, true_label, truth_features
+from unfold_towel.topology.analysis import Analysis, analyse
+from unfold_towel.topology.grasp import BORDER_PX, GRIPPER_CLEARANCE_M
+from unfold_towel.topology.result import TopologyResult, infer_topology
+from unfold_towel.topology.surface import towel_coordinates
+
+NEAR_SQUARE = 1.06
+SWAPPED = {"upper": "left", "left": "upper", "right": "lower", "lower": "right", "fold": "fold"}
+COVERED_FRACTION = 0.7
+OUT_OF_VIEW_PX = 6
+BASELINES = ("lowest_point", "highest_outline", "random_outline")
+
+
+@dataclass(frozen=True)
+class TopologyBench:
+    source: str
+    frames: int
+    frames_out_of_view: int
+    """Towels reaching the image border: their lowest point may be cut off, so the
+    diagonal is unknown to any method; left out of every figure below."""
+    config_correct_gt_features: float
+    config_correct_detected_features: float
+    ties: int
+    """Frames (detected features) whose winner tied with a runner-up that labels otherwise."""
+    grasp_excess_cm_median: float
+    grasp_excess_cm_p90: float
+    grasp_frames: int
+    """Frames with a grasp target to score (detected features)."""
+    regrasp_proposed: int
+    towel_coords_error_cm_median: float
+    """Per-pixel towel coordinates (detected features) against the truth."""
+    median_ms: float
+    """Topology alone, per frame, on detected features."""
+    twelve_layers_ms: float
+    """Median analysis time of a synthetic hanging towel with 12 layers."""
+    failed_gt: int
+    failed_detected: int
+    baselines: dict[str, dict[str, float]] = field(default_factory=dict)
+
+    def as_dict(self) -> dict[str, object]:
+        return asdict(self)
+
+
+def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> TopologyBench:
+    rng = np.random.default_rng(seed)
+    correct_gt = correct_detected = judged = out_of_view = ties = regrasps = 0
+    failed_gt = failed_detected = 0
+    excess: list[float] = []
+    baseline_excess: dict[str, list[float]] = {name: [] for name in BASELINES}
+    coords_error: list[float] = []
+    times: list[float] = []
+    for k in range(count):
+        simulated = simulated_frame(cell, source, seed + k)
+        frame, truth = simulated.frame, simulated.truth
+        if _out_of_view(truth):
+            out_of_view += 1
+            continue
+        judged += 1
+        pixel, point = grasp_from_cell(cell, frame.camera_in_base)
+        gravity = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+        size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
+        given = truth_features(truth, pixel, point, size)
+        try:
+            correct_gt += configuration_correct(infer_topology(given, gravity).analysis, truth)
+        except TopologyError:
+            failed_gt += 1
+        try:
+            detected = detect_features(frame, (float(pixel[0]), float(pixel[1])), point)
+            start = time.perf_counter()
+            result = infer_topology(detected, gravity)
+            times.append((time.perf_counter() - start) * 1000.0)
+        except (PerceptionError, TopologyError):
+            failed_detected += 1
+            continue
+        correct_detected += configuration_correct(result.analysis, truth)
+        ties += result.analysis.tied
+        regrasps += result.regrasp is not None
+        coords_error.append(_coords_error_cm(result, frame, truth))
+        pool = _pinchable(truth, point)
+        if not len(pool[0]):
+            continue
+        oracle = float(pool[1].min())
+        if result.grasp is not None:
+            excess.append(100.0 * (_corner_distance(truth, result.grasp.pixel) - oracle))
+        for name, choice in _baseline_choices(truth, pool, rng).items():
+            baseline_excess[name].append(100.0 * (choice - oracle))
+    return TopologyBench(
+        source=source,
+        frames=count,
+        frames_out_of_view=out_of_view,
+        config_correct_gt_features=_ratio(correct_gt, judged),
+        config_correct_detected_features=_ratio(correct_detected, judged),
+        ties=ties,
+        grasp_excess_cm_median=_quantile(excess, 0.5),
+        grasp_excess_cm_p90=_quantile(excess, 0.9),
+        grasp_frames=len(excess),
+        regrasp_proposed=regrasps,
+        towel_coords_error_cm_median=_quantile(coords_error, 0.5),
+        median_ms=round(statistics.median(times), 3) if times else 0.0,
+        twelve_layers_ms=twelve_layer_ms(),
+        failed_gt=failed_gt,
+        failed_detected=failed_detected,
+        baselines={
+            name: {
+                "grasp_excess_cm_median": _quantile(values, 0.5),
+                "grasp_excess_cm_p90": _quantile(values, 0.9),
+            }
+            for name, values in baseline_excess.items()
+        },
+    )
+
+
+def configuration_correct(analysis: Analysis, truth: FrameTruth) -> bool:
+    """Every true edge asked for is covered by analysed edges with its true label."""
+    features = analysis.features
+    grasp = np.asarray(features.grasp_pixel, dtype=np.float64)
+    labels = analysis.edge_labels(analysis.best)
+    wanted = wanted_edges(truth, grasp)
+    got = [_covering_label(edge, features, labels, grasp) for edge in wanted]
+    want = [true_label(edge, truth) for edge in wanted]
+    if got == want:
+        return True
+    w, h = truth.towel_size_m
+    return max(w, h) / min(w, h) < NEAR_SQUARE and got == [SWAPPED[x] for x in want]
+
+
+def _covering_label(
+    edge: EdgeTruth, features: TowelFeatures, labels: dict[int, str], grasp: FloatArray
+) -> str:
+    """The label the analysed edges give most of a true edge, "missing" when under 70%
+    of it is covered (within 5 px and 10 degrees, as perception's benchmark matches)."""
+    points, directions = polyline_samples(edge.pixels)
+    keep = np.linalg.norm(points - grasp, axis=1) > GRASP_ZONE_PX
+    points, directions = points[keep], directions[keep]
+    if not len(points):
+        return "missing"
+    votes = np.full(len(points), -1)
+    cos_limit = np.cos(np.radians(EDGE_ANGLE_DEG))
+    for index, detected in enumerate(features.edges):
+        if index not in labels:
+            continue
+        for a, b in zip(detected.pixels[:-1], detected.pixels[1:], strict=True):
+            ab = b - a
+            length2 = float(ab @ ab)
+            if length2 < 1e-12:
+                continue
+            t = np.clip((points - a) @ ab / length2, 0.0, 1.0)
+            distance = np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+            aligned = np.abs(directions @ (ab / np.sqrt(length2))) >= cos_limit
+            votes[(distance <= EDGE_DISTANCE_PX) & aligned & (votes < 0)] = index
+    covered = votes >= 0
+    if covered.mean() < COVERED_FRACTION:
+        return "missing"
+    names, counts = np.unique([labels[int(i)] for i in votes[covered]], return_counts=True)
+    return str(names[int(np.argmax(counts))])
+
+
+def _out_of_view(truth: FrameTruth) -> bool:
+    mask = truth.towel_mask
+    b = OUT_OF_VIEW_PX
+    return bool(mask[:b].any() or mask[-b:].any() or mask[:, :b].any() or mask[:, -b:].any())
+
+
+def _pinchable(
+    truth: FrameTruth, grasp_point: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Points every pixel along the true visible outline, clear of gripper A and of the
+    border: (pixels, distance to the nearer corner next to the held one, 3D points)."""
+    height, width = truth.towel_ab.shape[:2]
+    w, h = truth.towel_size_m
+    corners = np.array([[w, 0.0], [0.0, h]])
+    pixels, distances, points = [], [], []
+    for edge in truth.edges:
+        if edge.kind != "outline":
+            continue
+        samples, _ = polyline_samples(edge.pixels)
+        if not len(samples):
+            continue
+        s = _arc_fraction(edge.pixels, samples)
+        ab = _interpolate(edge.pixels, edge.towel_ab, s)
+        xyz = _interpolate(edge.pixels, edge.points_in_camera, s)
+        inside = (
+            (samples[:, 0] >= BORDER_PX)
+            & (samples[:, 0] <= width - 1 - BORDER_PX)
+            & (samples[:, 1] >= BORDER_PX)
+            & (samples[:, 1] <= height - 1 - BORDER_PX)
+            & (np.linalg.norm(xyz - grasp_point, axis=1) >= GRIPPER_CLEARANCE_M)
+        )
+        d = np.min(np.linalg.norm(ab[:, None, :] - corners[None], axis=2), axis=1)
+        pixels.append(samples[inside])
+        distances.append(d[inside])
+        points.append(xyz[inside])
+    if not pixels:
+        return np.zeros((0, 2)), np.zeros(0), np.zeros((0, 3))
+    return np.concatenate(pixels), np.concatenate(distances), np.concatenate(points)
+
+
+def _baseline_choices(
+    truth: FrameTruth, pool: tuple[FloatArray, FloatArray, FloatArray], rng: np.random.Generator
+) -> dict[str, float]:
+    """Each baseline's pick, as its distance to the nearer corner next to the held one."""
+    pixels, distances, _ = pool
+    rows, cols = np.nonzero(truth.towel_mask)
+    lowest = int(np.argmax(rows))
+    return {
+        "lowest_point": _corner_distance(truth, (float(cols[lowest]), float(rows[lowest]))),
+        "highest_outline": float(distances[int(np.argmin(pixels[:, 1]))]),
+        "random_outline": float(distances[int(rng.integers(len(distances)))]),
+    }
+
+
+def _corner_distance(truth: FrameTruth, pixel: tuple[float, float]) -> float:
+    """Distance on the towel from what a pixel shows to the nearer corner next to the held
+    one; a pixel on an edge takes the nearest true edge point's towel coordinates."""
+    p = np.asarray(pixel, dtype=np.float64)
+    best, best_ab = np.inf, None
+    for edge in truth.edges:
+        samples, _ = polyline_samples(edge.pixels)
+        if not len(samples):
+            continue
+        d = np.linalg.norm(samples - p, axis=1)
+        k = int(np.argmin(d))
+        if d[k] < best:
+            best = float(d[k])
+            s = _arc_fraction(edge.pixels, samples[k : k + 1])
+            best_ab = _interpolate(edge.pixels, edge.towel_ab, s)[0]
+    if best_ab is None or best > EDGE_DISTANCE_PX:
+        u, v = round(float(p[0])), round(float(p[1]))
+        window = truth.towel_ab[max(v - 3, 0) : v + 4, max(u - 3, 0) : u + 4].reshape(-1, 2)
+        window = window[np.isfinite(window[:, 0])]
+        if not len(window):
+            return float(np.hypot(*truth.towel_size_m))
+        best_ab = window.mean(axis=0)
+    w, h = truth.towel_size_m
+    return float(min(np.hypot(best_ab[0] - w, best_ab[1]), np.hypot(best_ab[0], best_ab[1] - h)))
+
+
+def _coords_error_cm(result: TopologyResult, frame: DepthFrame, truth: FrameTruth) -> float:
+    mask = truth.towel_mask & (frame.depth_m > 0)
+    estimate = towel_coordinates(
+        result.analysis, result.analysis.best, frame.points_camera_m(), mask
+    )
+    swap, (width, height) = canonical_towel(truth)
+    true_xy = truth.towel_ab[mask].astype(np.float64) @ swap.T
+    error = np.linalg.norm(estimate[mask] - true_xy, axis=1)
+    if max(width, height) / min(width, height) < NEAR_SQUARE:
+        error = np.minimum(error, np.linalg.norm(estimate[mask][:, ::-1] - true_xy, axis=1))
+    return float(100.0 * np.median(error))
+
+
+def twelve_layer_ms() -> float:
+    features = fan_features(12)
+    times = []
+    for _ in range(20):
+        start = time.perf_counter()
+        analysis = analyse(features)
+        times.append((time.perf_counter() - start) * 1000.0)
+    assert len(analysis.layers) == 12, len(analysis.layers)
+    return round(statistics.median(times), 3)
+
+
+def _arc_fraction(polyline: FloatArray, points: FloatArray) -> FloatArray:
+    """Fraction along a polyline's length of the nearest point to each of ``points``."""
+    lengths = np.linalg.norm(np.diff(polyline, axis=0), axis=1)
+    total = max(float(lengths.sum()), 1e-9)
+    starts = np.concatenate([[0.0], np.cumsum(lengths)])
+    best = np.full(len(points), np.inf)
+    fraction = np.zeros(len(points))
+    for i in range(len(polyline) - 1):
+        a, ab = polyline[i], polyline[i + 1] - polyline[i]
+        t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
+        d = np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+        closer = d < best
+        best[closer] = d[closer]
+        fraction[closer] = (starts[i] + t[closer] * lengths[i]) / total
+    return fraction
+
+
+def _interpolate(polyline: FloatArray, values: FloatArray, fraction: FloatArray) -> FloatArray:
+    """Values given at a polyline's vertices, at fractions of its length."""
+    lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(polyline, axis=0), axis=1))])
+    s = lengths / max(float(lengths[-1]), 1e-9)
+    return np.stack([np.interp(fraction, s, values[:, j]) for j in range(values.shape[1])], axis=1)
+
+
+def _quantile(values: list[float], q: float) -> float:
+    return round(float(np.quantile(values, q)), 2) if values else float("nan")
+
+
+def _ratio(numerator: int, denominator: int) -> float:
+    return round(numerator / denominator, 4) if denominator else 1.0
