@@ -150,9 +150,18 @@ def point_polyline_distance(p: FloatArray, polyline: FloatArray) -> float:
 
 
 def polygon_area(polygon: FloatArray) -> float:
-    """Signed area of a (k, 2) polygon: positive when counter-clockwise (x right, y up)."""
-    x, y = polygon[:, 0], polygon[:, 1]
-    return float(0.5 * (x @ np.roll(y, -1) - y @ np.roll(x, -1)))
+    """Signed area of a (k, 2) polygon: positive when counter-clockwise (x right, y up).
+
+    In plain floats: topology calls it on thousands of triangles and quadrilaterals
+    per frame, where numpy's per-call cost dwarfs the arithmetic.
+    """
+    points = polygon.tolist()
+    total = 0.0
+    x0, y0 = points[-1]
+    for x1, y1 in points:
+        total += x0 * y1 - x1 * y0
+        x0, y0 = x1, y1
+    return 0.5 * total
 
 
 def convex_intersection(subject: FloatArray, clip: FloatArray) -> FloatArray:

@@ -16,7 +16,7 @@ from unfold_towel.topology.layers import Layer, extract_layers
 
 LEVEL_GRAVITY_CAMERA = np.array([0.0, 1.0, 0.0])
 """Gravity in the optical frame of a level camera: straight down the image."""
-BORDER_PX = 6.0
+BORDER_PX = 4.0
 
 
 @dataclass(frozen=True)

@@ -46,11 +46,18 @@ FOLD = "fold"
 KEEP = 4
 """Configurations kept and reported: the winner and its runners-up."""
 PRUNE_OUTSIDE = 0.12
-"""A placement reaching this fraction of the diagonal outside the towel breaks convexity."""
+"""A placement reaching this fraction of the diagonal outside the towel breaks convexity..."""
+PRUNE_GROWTH = 0.35
+"""... and so does one pushing its far sides out by this much."""
+GROWTH_WEIGHT = 0.5
+"""Growing the towel past the diagonal layer's reach costs less than crossing its sides:
+a fold may have hidden the opposite corner."""
 COST_WEIGHT = 20.0
 """Score per unit of cost (fractions of the diagonal outside, of the area overlapped)."""
 OMEGA_SCALE_DEG = 3.0
 """Omega difference at which the angle test casts a full vote."""
+SIZE_SCALE = 0.03
+"""Difference of the sides, as a fraction of the diagonal, casting a full vote."""
 SIDE_TOLERANCE = 0.05
 """An edge lies on a side when both its ends are this fraction of the diagonal from it."""
 SURE_FRACTION = 0.2
@@ -58,8 +65,11 @@ SURE_FRACTION = 0.2
 NEIGHBOUR_PX = 6.0
 NEIGHBOUR_DEG = 10.0
 TIE = 1e-6
-ALPHA_REACH = 0.15
-"""The sides at the lowest point are measured at least this fraction of the diagonal long."""
+FINAL_VOTES = 3.0
+"""Inclination, omega and the shorter upper side: one vote each at most."""
+ALPHA_MIN_EDGE = 0.1
+"""Edges shorter than this fraction of the diagonal do not vote on the sides' direction."""
+ALPHA_AGREE_DEG = 4.0
 
 
 @dataclass(frozen=True)
@@ -141,7 +151,7 @@ def enumerate_configurations(
     kept: list[Configuration] = []
     alpha = _alpha(problem)
     for upper_side in ("right", "left"):
-        to_towel, size = _diagonal_map(alpha, problem.diagonal_m, upper_side)
+        to_towel, size = _diagonal_map(problem, alpha, upper_side)
         start = Placement(diagonal, to_towel, "diagonal", None)
         _search(problem, size, upper_side, alpha, {diagonal: start}, 0.0, 0.0, kept)
     kept.sort(key=lambda c: -c.score)
@@ -149,48 +159,55 @@ def enumerate_configurations(
 
 
 def _alpha(problem: _Problem) -> float:
-    """Angle (radians) between the diagonal and the towel's side on the image's right.
+    """Angle (radians) between the image's down and the towel's side on the image's right.
 
-    At the lowest point, the edge rising to the left runs parallel to that
-    side, and the edge rising to the right is square to it. Each is measured
-    to the first corner of the diagonal layer that is well away from the lowest
-    point, so that a small fold cutting the lowest corner does not tilt it.
+    The towel's sides run along two square directions, and so do the outline
+    edges of the diagonal layer: alpha is the direction, modulo 90 degrees, on
+    which most of their length agrees (a vote, so that an edge perception took
+    for outline but which is a fold does not tilt it), refined over the edges
+    that agree. Hung flat, the diagonal is vertical and the two edges at the
+    lowest point alone would give it (the paper's omega angles); the vote also
+    holds when a fold has taken the lowest corner away.
     """
-    layer = problem.layers[problem.diagonal]
-    plane, lowest = problem.plane, layer.lower
-    reach = ALPHA_REACH * problem.diagonal_m
-    estimates, weights = [], []
-    for nodes, links in (
-        (layer.nodes[1:], layer.links),
-        (layer.nodes[::-1][:-1], layer.links[::-1]),
-    ):
-        far = next(
-            (k for k, n in enumerate(nodes) if np.linalg.norm(plane[n] - plane[lowest]) >= reach),
-            0,
-        )
-        vx, vy = plane[nodes[far]] - plane[lowest]
-        if vx < 0.0:
-            estimates.append(math.atan2(-vx, -vy))
-        else:
-            estimates.append(math.pi / 2 - math.atan2(vx, -vy))
-        fold = any(
-            problem.graph.links[link].edge in problem.fold_edges for link in links[: far + 1]
-        )
-        weights.append(math.hypot(vx, vy) * (0.3 if fold else 1.0))
-    alpha = float(np.average(estimates, weights=weights))
-    return float(np.clip(alpha, math.radians(5.0), math.radians(85.0)))
+    graph, layer = problem.graph, problem.layers[problem.diagonal]
+    angles, lengths = [], []
+    for link_index in layer.links:
+        link = graph.links[link_index]
+        if link.edge == HIDDEN or link.edge in problem.fold_edges:
+            continue
+        vx, vy = problem.plane[link.lower] - problem.plane[link.upper]
+        length = math.hypot(vx, vy)
+        if length < ALPHA_MIN_EDGE * problem.diagonal_m:
+            continue
+        angles.append(math.degrees(math.atan2(vx, vy)) % 90.0)
+        lengths.append(length)
+    if not angles:  # nothing but folds: the paper's picture, the diagonal vertical
+        return math.radians(45.0)
+    a, w = np.array(angles), np.array(lengths)
+
+    def residual(centre: float) -> FloatArray:
+        d: FloatArray = (a - centre + 45.0) % 90.0 - 45.0
+        return d
+
+    support = [float(w[np.abs(residual(c)) <= ALPHA_AGREE_DEG].sum()) for c in a]
+    centre = float(a[int(np.argmax(support))])
+    inliers = np.abs(residual(centre)) <= ALPHA_AGREE_DEG
+    alpha = centre + float(np.average(residual(centre)[inliers], weights=w[inliers]))
+    return math.radians(float(np.clip(alpha % 90.0, 1.0, 89.0)))
 
 
 def _diagonal_map(
-    alpha: float, diagonal_m: float, upper_side: str
+    problem: _Problem, alpha: float, upper_side: str
 ) -> tuple[FloatArray, tuple[float, float]]:
+    """The diagonal layer's map, and the towel's size: how far the layer reaches along
+    each side from the held corner (to the lowest point, when it is the opposite corner)."""
     right = np.array([math.sin(alpha), math.cos(alpha)])
     left = np.array([-math.cos(alpha), math.sin(alpha)])
     upper, side = (right, left) if upper_side == "right" else (left, right)
     to_towel = np.zeros((2, 3))
     to_towel[0, :2], to_towel[1, :2] = upper, side
-    lowest = to_towel[:, :2] @ np.array([0.0, diagonal_m])
-    return to_towel, (float(lowest[0]), float(lowest[1]))
+    corners = problem.plane[list(problem.layers[problem.diagonal].nodes)] @ to_towel[:, :2].T
+    return to_towel, (float(corners[:, 0].max()), float(corners[:, 1].max()))
 
 
 def _search(
@@ -208,34 +225,30 @@ def _search(
         _finish(problem, size, upper_side, alpha, placed, cost, votes, kept)
         return
     # Bound: every open choice could still win its vote, the final indicators both theirs.
-    best_possible = votes + len(remaining) + 2.0 - COST_WEIGHT * cost
+    best_possible = votes + len(remaining) + FINAL_VOTES - COST_WEIGHT * cost
     if len(kept) >= KEEP and best_possible <= min(c.score for c in kept) + TIE:
         return
     layer = remaining[0]
     options = _options(problem, layer, placed)
     scored = []
-    for k, option in enumerate(options):
-        outside, overlap = _costs(problem, size, option, placed)
-        if outside > PRUNE_OUTSIDE and len(options) > 1:
+    for option in options:
+        outside, overlap, growth, grown = _costs(problem, size, option, placed)
+        if (outside > PRUNE_OUTSIDE or growth > PRUNE_GROWTH) and len(options) > 1:
             continue  # convexity: the towel is a rectangle
         vote = (
             _neighbour_vote(problem, size, option, placed)
-            if option.how
-            in (
-                "as_hung",
-                "mirrored",
-            )
+            if option.how in ("as_hung", "mirrored")
             else 0.0
         )
-        scored.append((outside + overlap, vote, k, option))
+        scored.append((outside + overlap + GROWTH_WEIGHT * growth, vote, grown, option))
     if not scored:  # every option breaks convexity: keep the least bad, penalised
-        outside, overlap = _costs(problem, size, options[0], placed)
-        scored.append((outside + overlap, 0.0, 0, options[0]))
+        outside, overlap, growth, grown = _costs(problem, size, options[0], placed)
+        scored.append((outside + overlap + GROWTH_WEIGHT * growth, 0.0, grown, options[0]))
     scored.sort(key=lambda s: COST_WEIGHT * s[0] - s[1])
-    for extra, vote, _, option in scored:
+    for extra, vote, grown, option in scored:
         _search(
             problem,
-            size,
+            grown,
             upper_side,
             alpha,
             {**placed, layer: option},
@@ -301,31 +314,29 @@ def _distinct(options: list[Placement]) -> list[Placement]:
 
 def _costs(
     problem: _Problem, size: tuple[float, float], option: Placement, placed: dict[int, Placement]
-) -> tuple[float, float]:
-    """(outside, overlap): how far the placed layer leaves the rectangle, as a fraction of
-    the diagonal, and how much of the towel it shares with layers already placed."""
+) -> tuple[float, float, float, tuple[float, float]]:
+    """(outside, overlap, growth, size) of placing one more layer.
+
+    outside: how far it crosses the towel's sides at the held corner, which the
+    diagonal layer fixes; growth: how far it pushes the far sides out (both as
+    fractions of the diagonal), since a fold can hide the opposite corner and so
+    the towel's true size; overlap: the share of the towel's area it claims that
+    placed layers already hold. Then the towel's size with it.
+    """
     width, height = size
     polygon = _towel_polygon(problem, option)
-    outside = float(
-        np.max(
-            np.maximum.reduce(
-                [
-                    -polygon[:, 0],
-                    polygon[:, 0] - width,
-                    -polygon[:, 1],
-                    polygon[:, 1] - height,
-                    np.zeros(len(polygon)),
-                ]
-            )
-        )
-    )
-    area = abs(width * height)
+    outside = max(0.0, -float(polygon[:, 0].min()), -float(polygon[:, 1].min()))
+    far_x, far_y = float(polygon[:, 0].max()), float(polygon[:, 1].max())
+    growth = max(0.0, far_x - width) + max(0.0, far_y - height)
+    grown = (max(width, far_x), max(height, far_y))
     overlap = 0.0
+    mine = _ccw(polygon)
     for other in placed.values():
-        shared = convex_intersection(_ccw(polygon), _ccw(_towel_polygon(problem, other)))
+        shared = convex_intersection(mine, _ccw(_towel_polygon(problem, other)))
         if len(shared) >= 3:
             overlap += abs(polygon_area(shared))
-    return outside / problem.diagonal_m, overlap / area
+    d = problem.diagonal_m
+    return outside / d, overlap / abs(grown[0] * grown[1]), growth / d, grown
 
 
 def _towel_polygon(problem: _Problem, placement: Placement) -> FloatArray:
@@ -420,6 +431,7 @@ def _finish(
         "neighbourhood": votes,
         "inclination": _inclination_vote(problem, labels),
         "omega": _omega_vote(problem, alpha, upper_side),
+        "shorter_upper": _shorter_upper_vote(problem, size),
     }
     score = sum(indicators.values()) - COST_WEIGHT * cost
     configuration = Configuration(
@@ -488,6 +500,12 @@ def _slope_sign(problem: _Problem, link: int) -> float:
         - problem.plane[problem.graph.links[link].upper]
     )
     return math.copysign(1.0, dx * dy)
+
+
+def _shorter_upper_vote(problem: _Problem, size: tuple[float, float]) -> float:
+    """The upper side is the shorter one, by definition of the towel frame."""
+    width, height = size
+    return float(np.clip((height - width) / (SIZE_SCALE * problem.diagonal_m), -1.0, 1.0))
 
 
 def _omega_vote(problem: _Problem, alpha: float, upper_side: str) -> float:

@@ -18,7 +18,7 @@ from dataclasses import dataclass
 import numpy as np
 from unfold_towel.errors import TopologyError
 from unfold_towel.geometry import polygon_area
-from unfold_towel.topology.graph import FeatureGraph
+from unfold_towel.topology.graph import HIDDEN, FeatureGraph
 
 LEVEL_M = 0.005
 """Nodes closer in height than this are level: neither leads up from the other."""
@@ -80,7 +80,58 @@ def extract_layers(graph: FeatureGraph, fold_edges: frozenset[int]) -> tuple[Lay
             f"the features form no layer: {len(graph.links)} edge stretches between "
             f"{len(heights) - 1} junctions and the grasp point close no triangle or quadrilateral"
         )
-    return tuple(layers)
+    return tuple(layers + _strips(graph, layers, fold_edges))
+
+
+def _strips(graph: FeatureGraph, layers: list[Layer], fold_edges: frozenset[int]) -> list[Layer]:
+    """Layers lying on another from its lower corner on: a strip folded over along a side.
+
+    Such a strip's lower corner and lower edge coincide with those of the layer
+    beneath, which the procedure has already closed, so the strip is left with
+    one edge of its own running across that layer. That edge cuts the layer in
+    two; the part whose outline holds a fold is the strip, folded over along it.
+    """
+    used = {graph.links[k].edge for layer in layers for k in layer.links}
+    found: list[Layer] = []
+    for edge in sorted({link.edge for link in graph.links} - used - {HIDDEN}):
+        links = [k for k, link in enumerate(graph.links) if link.edge == edge]
+        ends = {n for k in links for n in (graph.links[k].upper, graph.links[k].lower)}
+        inner = {n for k in links for n in (graph.links[k].upper, graph.links[k].lower)
+                 if sum(n in (graph.links[j].upper, graph.links[j].lower) for j in links) == 2}
+        tips = sorted(ends - inner)
+        if len(tips) != 2 or inner:
+            continue  # a single stretch between two junctions only
+        a, b = tips
+        for layer in layers:
+            if a not in layer.nodes or b not in layer.nodes:
+                continue
+            piece = _folded_piece(graph, layer, a, b, links[0], fold_edges)
+            if piece is not None:
+                found.append(piece)
+                break
+    return found
+
+
+def _folded_piece(
+    graph: FeatureGraph, layer: Layer, a: int, b: int, link: int, fold_edges: frozenset[int]
+) -> Layer | None:
+    k = len(layer.nodes)
+    i, j = layer.nodes.index(a), layer.nodes.index(b)
+    pieces = []
+    for start, stop in ((i, j), (j, i)):
+        nodes = [layer.nodes[(start + t) % k] for t in range((stop - start) % k + 1)]
+        links = [layer.links[(start + t) % k] for t in range((stop - start) % k)]
+        pieces.append((nodes, [*links, link]))
+    if any(len(nodes) < 3 for nodes, _ in pieces):
+        return None  # the edge doubles one of the layer's own: it cuts nothing off
+    folded = [p for p in pieces if any(graph.links[x].edge in fold_edges for x in p[1][:-1])]
+    if len(folded) != 1:
+        return None
+    nodes, links = folded[0]
+    lowest = min(range(len(nodes)), key=lambda t: graph.heights_m[nodes[t]])
+    nodes = nodes[lowest:] + nodes[:lowest]
+    links = links[lowest:] + links[:lowest]
+    return Layer(nodes=tuple(nodes), links=tuple(links), shape=_shape(graph, nodes))
 
 
 def _close(
