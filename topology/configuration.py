@@ -237,7 +237,7 @@ def _search(
             continue  # convexity: the towel is a rectangle
         vote = (
             _neighbour_vote(problem, size, option, placed)
-            if option.how in ("as_hung", "mirrored")
+            if option.how in ("as_hung", "mirrored", "attached")
             else 0.0
         )
         scored.append((outside + overlap + GROWTH_WEIGHT * growth, vote, grown, option))
@@ -279,10 +279,67 @@ def _options(problem: _Problem, layer: int, placed: dict[int, Placement]) -> lis
     base = placed[problem.diagonal].to_towel
     grasp = problem.plane[problem.graph.grasp]
     lowest = problem.plane[problem.layers[problem.diagonal].lower]
-    return [
-        Placement(layer, base, "as_hung", problem.diagonal),
-        Placement(layer, base @ _reflection(grasp, lowest), "mirrored", problem.diagonal),
-    ]
+    return _distinct(
+        [
+            Placement(layer, base, "as_hung", problem.diagonal),
+            Placement(layer, base @ _reflection(grasp, lowest), "mirrored", problem.diagonal),
+            *_attachments(problem, layer, placed),
+        ]
+    )
+
+
+def _attachments(problem: _Problem, layer: int, placed: dict[int, Placement]) -> list[Placement]:
+    """A layer from the grasp point set against a placed one, edge from the grasp point to
+    edge from the grasp point, on its far side: where the paper's indicators would connect
+    it when no folding axis does (its own fold is hidden)."""
+    graph, plane = problem.graph, problem.plane
+    if graph.grasp not in problem.layers[layer].nodes:
+        return []
+    mine = _grasp_rays(problem, layer)
+    found = []
+    for other, placement in placed.items():
+        if graph.grasp not in problem.layers[other].nodes:
+            continue
+        theirs = [placement.apply(plane[n][None])[0] for n in _grasp_ray_ends(problem, other)]
+        for ray in mine:
+            for target in theirs:
+                for flip in (False, True):
+                    to_towel = _rotation_onto(ray, target, flip)
+                    option = Placement(layer, to_towel, "attached", other)
+                    polygon = _towel_polygon(problem, option)
+                    # On the far side of the shared ray from the layer it is set against.
+                    own = _towel_polygon(problem, placement).mean(axis=0)
+                    if _side(target, polygon.mean(axis=0)) * _side(target, own) < 0.0:
+                        found.append(option)
+    return found
+
+
+def _grasp_ray_ends(problem: _Problem, layer: int) -> list[int]:
+    nodes = problem.layers[layer].nodes
+    k = nodes.index(problem.graph.grasp)
+    return [nodes[k - 1], nodes[(k + 1) % len(nodes)]]
+
+
+def _grasp_rays(problem: _Problem, layer: int) -> list[FloatArray]:
+    g = problem.plane[problem.graph.grasp]
+    return [problem.plane[n] - g for n in _grasp_ray_ends(problem, layer)]
+
+
+def _rotation_onto(ray: FloatArray, target: FloatArray, flip: bool) -> FloatArray:
+    """(2, 3) isometry fixing the origin (the held corner) that turns ``ray`` onto
+    ``target``'s direction, mirrored first when ``flip``."""
+    r = ray / np.linalg.norm(ray)
+    if flip:
+        r = np.array([r[0], -r[1]])
+    t = target / np.linalg.norm(target)
+    cos, sin = float(r @ t), float(r[0] * t[1] - r[1] * t[0])
+    rotation = np.array([[cos, -sin], [sin, cos]])
+    linear = rotation @ (np.diag([1.0, -1.0]) if flip else np.eye(2))
+    return np.concatenate([linear, np.zeros((2, 1))], axis=1)
+
+
+def _side(direction: FloatArray, point: FloatArray) -> float:
+    return float(direction[0] * point[1] - direction[1] * point[0])
 
 
 def _reflection(a: FloatArray, b: FloatArray) -> FloatArray:

@@ -24,6 +24,8 @@ LEVEL_M = 0.005
 """Nodes closer in height than this are level: neither leads up from the other."""
 MAX_SIDE_LINKS = 6
 KINK_DEG = 25.0
+CONCAVE_PX = 4.0
+"""A layer's outline may dent inwards by this much (noise, a bent edge)."""
 """An outline turning less than this at a node is kinked there, not cornered."""
 
 
@@ -158,7 +160,7 @@ def _close(
             nodes, links = closed
             if len(nodes) < 3 or len(set(nodes)) != len(nodes):
                 continue
-            if any(budget[n] <= 0 for n in nodes):
+            if any(budget[n] <= 0 for n in nodes) or not _convex(graph, nodes):
                 continue
             area = _area(graph, nodes)
             if best is None or area > best[0]:
@@ -213,6 +215,21 @@ def _join(
         [corner, *left_nodes, top, b, *down],
         [*left_links, at_a[top], at_b[top], *right_links[::-1]],
     )
+
+
+def _convex(graph: FeatureGraph, nodes: list[int]) -> bool:
+    """Whether the outline bulges one way only, up to a few pixels: a flat piece of a
+    folded rectangle is convex, and nearer layers' edges that stick out past it are not
+    its outline. Each corner is measured by how far it stands off the line through its
+    neighbours, which stays steady where a short edge's direction would not."""
+    points = graph.pixels[nodes]
+    offsets = []
+    for k in range(len(points)):
+        a, b, c = points[k - 1], points[k], points[(k + 1) % len(points)]
+        chord = c - a
+        length = max(float(np.hypot(chord[0], chord[1])), 1e-9)
+        offsets.append(float(chord[0] * (b[1] - a[1]) - chord[1] * (b[0] - a[0])) / length)
+    return min(offsets) > -CONCAVE_PX or max(offsets) < CONCAVE_PX
 
 
 def _area(graph: FeatureGraph, nodes: list[int]) -> float:
