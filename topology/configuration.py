@@ -50,6 +50,7 @@ PRUNE_OUTSIDE = 0.12
 PRUNE_GROWTH = 0.35
 """... and so does one pushing its far sides out by this much."""
 GROWTH_WEIGHT = 0.5
+SQUARE_DEG = 10.0
 """Growing the towel past the diagonal layer's reach costs less than crossing its sides:
 a fold may have hidden the opposite corner."""
 COST_WEIGHT = 20.0
@@ -115,8 +116,9 @@ class _Problem:
     order: tuple[int, ...]
     fold_edges: frozenset[int]
     diagonal_m: float
-    votes: dict[tuple[int, int], int]
-    """(layer, option index) -> the neighbourhood indicator's vote."""
+    corner_at_lowest: bool
+    """Two outline edges meet square at the lowest point: it is the opposite corner, and
+    the diagonal layer's reach is the towel's size."""
 
 
 def enumerate_configurations(
@@ -146,7 +148,7 @@ def enumerate_configurations(
             i for i, edge in enumerate(features.edges) if edge.kind is EdgeKind.FOLD
         ),
         diagonal_m=float(np.linalg.norm(plane[lowest] - plane[graph.grasp])),
-        votes={},
+        corner_at_lowest=_square_outline_corner(graph, layers[diagonal], features),
     )
     kept: list[Configuration] = []
     alpha = _alpha(problem)
@@ -233,17 +235,20 @@ def _search(
     scored = []
     for option in options:
         outside, overlap, growth, grown = _costs(problem, size, option, placed)
-        if (outside > PRUNE_OUTSIDE or growth > PRUNE_GROWTH) and len(options) > 1:
+        too_far = growth > (PRUNE_OUTSIDE if problem.corner_at_lowest else PRUNE_GROWTH)
+        if (outside > PRUNE_OUTSIDE or too_far) and len(options) > 1:
             continue  # convexity: the towel is a rectangle
         vote = (
             _neighbour_vote(problem, size, option, placed)
             if option.how in ("as_hung", "mirrored", "attached")
             else 0.0
         )
-        scored.append((outside + overlap + GROWTH_WEIGHT * growth, vote, grown, option))
+        scored.append((outside + overlap + _growth_weight(problem) * growth, vote, grown, option))
     if not scored:  # every option breaks convexity: keep the least bad, penalised
         outside, overlap, growth, grown = _costs(problem, size, options[0], placed)
-        scored.append((outside + overlap + GROWTH_WEIGHT * growth, 0.0, grown, options[0]))
+        scored.append(
+            (outside + overlap + _growth_weight(problem) * growth, 0.0, grown, options[0])
+        )
     scored.sort(key=lambda s: COST_WEIGHT * s[0] - s[1])
     for extra, vote, grown, option in scored:
         _search(
@@ -256,6 +261,21 @@ def _search(
             votes + vote,
             kept,
         )
+
+
+def _growth_weight(problem: _Problem) -> float:
+    return 1.0 if problem.corner_at_lowest else GROWTH_WEIGHT
+
+
+def _square_outline_corner(graph: FeatureGraph, layer: Layer, features: TowelFeatures) -> bool:
+    lowest = layer.lower
+    ends = [layer.nodes[1], layer.nodes[-1]]
+    edges = [graph.links[layer.links[0]].edge, graph.links[layer.links[-1]].edge]
+    if any(e == HIDDEN or features.edges[e].kind is EdgeKind.FOLD for e in edges):
+        return False
+    a, b = (graph.points_camera_m[n] - graph.points_camera_m[lowest] for n in ends)
+    cos = float(a @ b) / max(float(np.linalg.norm(a) * np.linalg.norm(b)), 1e-9)
+    return abs(math.degrees(math.acos(max(-1.0, min(1.0, cos)))) - 90.0) <= SQUARE_DEG
 
 
 def _options(problem: _Problem, layer: int, placed: dict[int, Placement]) -> list[Placement]:

@@ -24,7 +24,7 @@ LEVEL_M = 0.005
 """Nodes closer in height than this are level: neither leads up from the other."""
 MAX_SIDE_LINKS = 6
 KINK_DEG = 25.0
-CONCAVE_PX = 4.0
+CONCAVE_PX = 10.0
 """A layer's outline may dent inwards by this much (noise, a bent edge)."""
 """An outline turning less than this at a node is kinked there, not cornered."""
 
