@@ -63,6 +63,9 @@ SIDE_TOLERANCE = 0.05
 """An edge lies on a side when both its ends are this fraction of the diagonal from it."""
 SURE_FRACTION = 0.2
 """... and this fraction of that when perception took the edge for a fold."""
+COVERS = 0.9
+"""Share of the diagonal layer a flap must hide to cover it whole (Fig. 7.a), given that
+feature positions are a few pixels off."""
 NEIGHBOUR_PX = 6.0
 NEIGHBOUR_DEG = 10.0
 TIE = 1e-6
@@ -459,7 +462,7 @@ def _covers_diagonal(problem: _Problem, layer: int, placed: dict[int, Placement]
     mine = _ccw(problem.plane[list(problem.layers[layer].nodes)])
     diagonal = _ccw(problem.plane[list(problem.layers[problem.diagonal].nodes)])
     shared = convex_intersection(diagonal, mine)
-    return len(shared) >= 3 and polygon_area(shared) >= 0.95 * polygon_area(diagonal)
+    return len(shared) >= 3 and polygon_area(shared) >= COVERS * polygon_area(diagonal)
 
 
 def _collinear_links(problem: _Problem, i: int, j: int) -> list[tuple[int, int]]:
@@ -520,6 +523,15 @@ def _finish(
         indicators=indicators,
         link_labels=labels,
     )
+    # Configurations that read the towel alike are one answer: keep the better of them.
+    same = next(
+        (k for k, c in enumerate(kept) if c.link_labels == labels and c.upper_side == upper_side),
+        None,
+    )
+    if same is not None:
+        if kept[same].score >= configuration.score:
+            return
+        kept.pop(same)
     kept.append(configuration)
     kept.sort(key=lambda c: -c.score)
     del kept[KEEP:]

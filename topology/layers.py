@@ -60,23 +60,31 @@ def extract_layers(graph: FeatureGraph, fold_edges: frozenset[int]) -> tuple[Lay
     layers: list[Layer] = []
     order = sorted(range(graph.grasp), key=lambda n: heights[n])
     for corner in order:
-        ups = [
-            (link, other)
-            for link, other in graph.neighbours(corner)
-            if heights[other] > heights[corner] - LEVEL_M  # a level bottom edge leads on too
-        ]
+        ups = _ups(graph, corner)
         if len(ups) < 2 or budget[corner] <= 0:
             continue
-        ups.sort(key=lambda up: _bearing(graph, corner, up[1]))
         # Widest pair first: a corner's outermost edges bound the layer it is lowest in.
         pairs = sorted(itertools.combinations(range(len(ups)), 2), key=lambda ij: ij[0] - ij[1])
         for i, j in pairs:
-            layer = _close(graph, corner, ups[i], ups[j], budget)
+            layer = _close(graph, corner, ups[i], ups[j], budget, widest=True)
             if layer is not None:
-                layers.append(layer)
-                for node in layer.nodes:
-                    budget[node] -= 1
+                _take(layers, layer, budget)
                 break
+    # An edge rising from a corner between that layer's two leaves a nearer layer lying on
+    # it, with the same lower corner: closed by that edge and its neighbour, innermost.
+    for corner in order:
+        used = {k for layer in layers for k in layer.links}
+        ups = _ups(graph, corner)
+        for k, (link, _) in enumerate(ups):
+            if link in used or not 0 < k < len(ups) - 1:
+                continue
+            closed = [
+                _close(graph, corner, ups[min(k, m)], ups[max(k, m)], budget, widest=False)
+                for m in (k - 1, k + 1)
+            ]
+            found = [c for c in closed if c is not None]
+            if found:
+                _take(layers, min(found, key=lambda c: _area(graph, list(c.nodes))), budget)
     if not layers:
         raise TopologyError(
             f"the features form no layer: {len(graph.links)} edge stretches between "
@@ -136,12 +144,30 @@ def _folded_piece(
     return Layer(nodes=tuple(nodes), links=tuple(links), shape=_shape(graph, nodes))
 
 
+def _ups(graph: FeatureGraph, corner: int) -> list[tuple[int, int]]:
+    """(link, node) of the edges rising from a corner, from left to right."""
+    heights = graph.heights_m
+    ups = [
+        (link, other)
+        for link, other in graph.neighbours(corner)
+        if heights[other] > heights[corner] - LEVEL_M  # a level bottom edge leads on too
+    ]
+    return sorted(ups, key=lambda up: _bearing(graph, corner, up[1]))
+
+
+def _take(layers: list[Layer], layer: Layer, budget: list[int]) -> None:
+    layers.append(layer)
+    for node in layer.nodes:
+        budget[node] -= 1
+
+
 def _close(
     graph: FeatureGraph,
     corner: int,
     left: tuple[int, int],
     right: tuple[int, int],
     budget: list[int],
+    widest: bool,
 ) -> Layer | None:
     """The layer above ``corner`` between two of its edges, if the edges close one.
 
@@ -162,7 +188,7 @@ def _close(
                 continue
             if any(budget[n] <= 0 for n in nodes) or not _convex(graph, nodes):
                 continue
-            area = _area(graph, nodes)
+            area = _area(graph, nodes) * (1.0 if widest else -1.0)
             if best is None or area > best[0]:
                 best = (area, nodes, links)
     if best is None:

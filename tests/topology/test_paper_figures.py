@@ -192,3 +192,142 @@ def test_fig6_a_folding_axis_chain_unfolds_a_flap_folded_twice() -> None:
         "HU''": "right",
         "U''G": "upper",
     }
+
+
+def neighbour_votes(analysis: Analysis) -> set[float]:
+    return {c.indicators["neighbourhood"] for c in analysis.configurations}
+
+
+def hanging_triangle(p: dict[str, tuple[float, float]], along_edge: tuple[str, str]) -> None:
+    """Adds X, a layer from the grasp point with no folding axis in view, lying beside
+    the edge ``along_edge`` (from G) outside it and as long as it."""
+    g, end = (p[n] for n in along_edge)
+    p["X1"] = (end[0] - 0.004, end[1] - 0.004)
+    p["X2"] = along(p["X1"], mirror(end, g, (end[0] - 0.3, end[1] + 0.05)), 0.4)
+
+
+def fig7(exception: str) -> Analysis:
+    """Fig. 7's configurations, where the neighbourhood indicator must stay silent:
+    b) the layer with the diagonal is the neighbour; a) the neighbour is the layer folded
+    from it that covers it whole. "none" draws the case where the indicator speaks."""
+    p = rectangle()
+    edges = [("G", "S", "outline"), ("S", "L", "outline"), ("L", "U", "outline")]
+    front: tuple[str, ...] = ("X1", "X2")
+    if exception == "diagonal":  # Fig. 7.b: X lies against the diagonal layer's left side
+        edges.append(("U", "G", "outline"))
+        hanging_triangle(p, ("G", "S"))
+    elif exception == "covering":  # Fig. 7.a: a flap over all of it, X lies against the flap
+        p["U"] = along(p["G"], p["U"], 0.5)  # the diagonal layer: a narrow quadrilateral
+        p["V"] = (p["S"][0] - 0.06, p["S"][1])  # the flap's corners, just outside it
+        p["W"] = (p["L"][0] - 0.02, p["L"][1] - 0.005)
+        edges += [("U", "G", "fold"), ("G", "V", "outline"), ("V", "W", "outline")]
+        edges += [("W", "U", "outline")]
+        front += ("V", "W")
+        hanging_triangle(p, ("G", "V"))
+    else:  # X lies against a flap that leaves the diagonal layer in view
+        p["F"] = along(p["U"], p["L"], 0.5)
+        p["U'"] = mirror(p["U"], p["G"], p["F"])
+        edges = edges[:2] + [("L", "F", "outline"), ("F", "G", "fold")]
+        edges += [("F", "U'", "outline"), ("U'", "G", "outline")]
+        front += ("U'",)
+        p["X1"] = (p["U'"][0] - 0.004, p["U'"][1] - 0.004)
+        p["X2"] = (p["U'"][0] - 0.12, p["U'"][1] - 0.18)
+    edges += [("G", "X1", "outline"), ("X1", "X2", "outline"), ("X2", "G", "outline")]
+    return analyse(drawing(p, edges, front=front))
+
+
+def test_fig7b_no_indicator_when_the_neighbour_is_the_diagonal_layer() -> None:
+    analysis = fig7("diagonal")
+    assert len(analysis.layers) == 2
+    assert any(p.how in ("as_hung", "mirrored", "attached") for p in analysis.best.placements)
+    assert neighbour_votes(analysis) == {0.0}
+
+
+def test_fig7a_no_indicator_when_the_neighbour_covers_the_diagonal_layer() -> None:
+    analysis = fig7("covering")
+    hows = [p.how for p in analysis.best.placements]
+    assert hows.count("folding_axis") == 1
+    assert neighbour_votes(analysis) == {0.0}
+
+
+def test_fig7_otherwise_the_indicator_sets_a_layer_against_its_neighbour() -> None:
+    analysis = fig7("none")
+    assert neighbour_votes(analysis) != {0.0}
+    best = analysis.best
+    assert best.indicators["neighbourhood"] == 1.0
+    flap = next(p.layer for p in best.placements if p.how == "folding_axis")
+    assert any(p.parent == flap for p in best.placements if p.how == "folding_axis") is False
+
+
+def fig8() -> tuple[Analysis, list[str]]:
+    """Fig. 8: five layers. L1, L2 and L3 hang together through folding axes (the right
+    corner region folded over to the front, its tip folded back); L4 and L5 through theirs
+    (L5 folded onto L4), but nothing in view joins L4 to the first three: it lies by L3
+    and holds e3, the shortest edge at the grasp point, along the towel's upper side."""
+    p = rectangle()
+    p["F"] = along(p["U"], p["L"], 0.3)
+    p["U'"] = mirror(p["U"], p["G"], p["F"])
+    p["H"] = along(p["F"], p["U'"], 0.5)
+    p["U''"] = mirror(p["U'"], p["G"], p["H"])
+    a = along(p["G"], p["U"], 0.6)  # L4's corner, on the upper side...
+    b = along(p["U''"], a, 0.4)
+    p["P"], p["Q"] = along(p["G"], a, 0.4), along(a, b, 0.4)
+    p["A'"] = mirror(a, p["P"], p["Q"])  # ... folded over P-Q onto L4: L5
+    p["B"] = b
+    edges = [
+        ("S", "L", "outline"),  # e1, at the lowest point
+        ("G", "S", "outline"),  # e2
+        ("L", "F", "outline"),  # e4
+        ("F", "G", "fold"),
+        ("F", "H", "outline"),
+        ("H", "G", "fold"),
+        ("H", "U''", "outline"),
+        ("U''", "G", "outline"),
+        ("G", "P", "outline"),  # e3, L4
+        ("P", "Q", "fold"),
+        ("Q", "B", "outline"),
+        ("B", "G", "outline"),
+        ("P", "A'", "outline"),  # L5
+        ("A'", "Q", "outline"),
+    ]
+    names = ["e1", "e2", "e4", "FG", "FH", "HG", "HU''", "U''G", "e3", "PQ", "QB", "BG"]
+    names += ["PA'", "A'Q"]
+    front = ("H", "U''", "P", "Q", "B", "A'")
+    return analyse(drawing(p, edges, front=front)), names
+
+
+def test_fig8_five_layers_two_groups_and_the_final_indicators_choose() -> None:
+    analysis, names = fig8()
+    assert sorted(map(sorted, layer_edges(analysis, names))) == sorted(
+        map(
+            sorted,
+            [
+                {"e1", "e2", "e4", "FG"},  # L1, the diagonal layer
+                {"FG", "FH", "HG"},  # L2
+                {"HG", "HU''", "U''G"},  # L3
+                {"e3", "PQ", "QB", "BG"},  # L4
+                {"PQ", "PA'", "A'Q"},  # L5
+            ],
+        )
+    )
+    best = analysis.best
+    assert [p.how for p in best.placements].count("folding_axis") == 3  # L2, L3; L5 on L4
+    choice = next(p for p in best.placements if p.how in ("as_hung", "mirrored", "attached"))
+    # Fig. 8.c: e3 (shortest at the grasp point) and e1 (shortest at the lowest point)
+    # incline alike and are named upper and lower; omega agrees that e1 is the lower side.
+    labels = labels_by_name(analysis, names)
+    assert (labels["e1"], labels["e2"], labels["e4"], labels["e3"]) == (
+        "lower",
+        "left",
+        "right",
+        "upper",
+    )
+    assert best.indicators["inclination"] == 1.0
+    assert best.indicators["omega"] > 0.9
+    # Fig. 8.b: L4 (and L5 with it) placed otherwise is evaluated too, and does not win.
+    others = [
+        c
+        for c in analysis.configurations
+        if not np.allclose(c.placements[choice.layer].to_towel, choice.to_towel, atol=1e-3)
+    ]
+    assert others and all(c.score <= best.score for c in others)
