@@ -101,3 +101,55 @@ def fan_features(layers: int) -> TowelFeatures:
             edges.append((GRASP, f"{k}{side}", "outline"))
         edges.append((f"{k}a", f"{k}b", "outline"))
     return drawn_features(points, edges)
+
+
+def flapped_features(layers: int) -> TowelFeatures:
+    """A towel hung by a corner with ``layers - 1`` small flaps folded over its outline,
+    each along its own fold: many layers, each placed by its folding axis, as a much
+    folded towel is."""
+    width, height, scale = 0.5, 0.75, 350.0
+    alpha = math.atan2(height, width)
+    right = (math.sin(alpha), math.cos(alpha))
+    left = (-math.cos(alpha), math.sin(alpha))
+    corners = [
+        (0.0, 0.0),
+        (width * right[0], width * right[1]),
+        (width * right[0] + height * left[0], width * right[1] + height * left[1]),
+        (height * left[0], height * left[1]),
+    ]
+    flaps = layers - 1
+    per_side = [flaps // 4 + (k < flaps % 4) for k in range(4)]
+    points: dict[str, tuple[float, float]] = {}
+    edges: list[tuple[str, str, str]] = []
+    names: list[str] = []
+    for side, count in enumerate(per_side):
+        start, stop = corners[side], corners[(side + 1) % 4]
+        names.append("G" if side == 0 else f"c{side}")
+        dx, dy = stop[0] - start[0], stop[1] - start[1]
+        for k in range(count):
+            # A flap: the stretch [s, t] of this side folded inwards over its chord.
+            s, t = (k + 0.25) / (count + 0.5), (k + 0.75) / (count + 0.5)
+            p = (start[0] + s * dx, start[1] + s * dy)
+            q = (start[0] + t * dx, start[1] + t * dy)
+            depth = 0.3 * (t - s) * math.hypot(dx, dy)
+            normal = (-dy, dx)
+            length = math.hypot(*normal)
+            # Cut the outline at p and q, the flap's tip folded in towards the centre.
+            tip = (
+                (p[0] + q[0]) / 2 + depth * normal[0] / length,
+                (p[1] + q[1]) / 2 + depth * normal[1] / length,
+            )
+            name = f"s{side}f{k}"
+            points[f"{name}p"], points[f"{name}q"], points[f"{name}t"] = p, q, tip
+            names += [f"{name}p", f"{name}q"]
+            edges += [
+                (f"{name}p", f"{name}t", "outline"),
+                (f"{name}t", f"{name}q", "outline"),
+            ]
+    for name, corner in zip(("G", "c1", "c2", "c3"), corners, strict=True):
+        points[name] = corner
+    for a, b in zip(names, [*names[1:], names[0]], strict=True):
+        kind = "fold" if a.endswith("p") and b.endswith("q") else "outline"
+        edges.append((a, b, kind))
+    pixels = {n: (320.0 + scale * x, 40.0 + scale * y) for n, (x, y) in points.items()}
+    return drawn_features(pixels, edges)

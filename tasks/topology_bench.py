@@ -29,7 +29,7 @@ from unfold_towel.perception.detect import detect_features
 from unfold_towel.perception.features import TowelFeatures
 from unfold_towel.robots.sim.sources import simulated_frame
 from unfold_towel.robots.sim.truth import EdgeTruth, FrameTruth
-from unfold_towel.tasks.drawn_features import fan_features
+from unfold_towel.tasks.drawn_features import fan_features, flapped_features
 from unfold_towel.tasks.hold import grasp_from_cell
 from unfold_towel.tasks.perception_bench import (
     EDGE_ANGLE_DEG,
@@ -72,7 +72,11 @@ class TopologyBench:
     median_ms: float
     """Topology alone, per frame, on detected features."""
     twelve_layers_ms: float
-    """Median analysis time of a synthetic hanging towel with 12 layers."""
+    """Median analysis time of a drawn towel with 12 layers, each placed by its folding
+    axis (11 flaps folded over its outline)."""
+    twelve_open_layers_ms: float
+    """The same for 12 layers that no folding axis places, every one open to choice: the
+    enumeration's worst case, where it stops at its bound (search_complete false)."""
     failed_gt: int
     failed_detected: int
     baselines: dict[str, dict[str, float]] = field(default_factory=dict)
@@ -137,7 +141,8 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
         regrasp_proposed=regrasps,
         towel_coords_error_cm_median=_quantile(coords_error, 0.5),
         median_ms=round(statistics.median(times), 3) if times else 0.0,
-        twelve_layers_ms=twelve_layer_ms(),
+        twelve_layers_ms=analysis_ms(flapped_features(12)),
+        twelve_open_layers_ms=analysis_ms(fan_features(12)),
         failed_gt=failed_gt,
         failed_detected=failed_detected,
         baselines={
@@ -288,14 +293,13 @@ def _coords_error_cm(result: TopologyResult, frame: DepthFrame, truth: FrameTrut
     return float(100.0 * np.median(error))
 
 
-def twelve_layer_ms() -> float:
-    features = fan_features(12)
+def analysis_ms(features: TowelFeatures) -> float:
+    """Median of 20 analyses of one feature set."""
     times = []
     for _ in range(20):
         start = time.perf_counter()
-        analysis = analyse(features)
+        analyse(features)
         times.append((time.perf_counter() - start) * 1000.0)
-    assert len(analysis.layers) == 12, len(analysis.layers)
     return round(statistics.median(times), 3)
 
 

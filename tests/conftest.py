@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 
 import pytest
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import CellConfig, load_cell
+from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import JointConfiguration
+from unfold_towel.perception.detect import detect_features
+from unfold_towel.perception.features import TowelFeatures
+from unfold_towel.tasks.hold import grasp_from_cell
 
 REPO = Path(__file__).resolve().parents[1]
 ROBOT_YAML = REPO / "configs" / "robot.yaml"
@@ -34,3 +39,17 @@ def planner(cell: CellModel) -> GraspPlanner:
 def q_hold(planner: GraspPlanner) -> JointConfiguration:
     """Left gripper at the hold pose, right arm at home."""
     return planner.holding_configuration()[1]
+
+
+Detect = Callable[[DepthFrame], TowelFeatures]
+
+
+@pytest.fixture(scope="session")
+def detect(config: CellConfig) -> Detect:
+    """Perception as a cell runs it: the grasp pixel from the hold pose through the camera."""
+
+    def run(frame: DepthFrame) -> TowelFeatures:
+        pixel, point = grasp_from_cell(config, frame.camera_in_base)
+        return detect_features(frame, (float(pixel[0]), float(pixel[1])), point)
+
+    return run

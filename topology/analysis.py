@@ -30,6 +30,8 @@ class Analysis:
     """(n, 2) graph nodes in the hang plane."""
     configurations: tuple[Configuration, ...]
     """Best first."""
+    search_complete: bool
+    """False when so many layers were open to choice that the enumeration stopped early."""
 
     @property
     def best(self) -> Configuration:
@@ -95,7 +97,7 @@ def analyse(features: TowelFeatures, gravity_camera: FloatArray = LEVEL_GRAVITY_
     surface = np.concatenate([edge.points_camera_m for edge in features.edges])
     plane = hang_plane(graph.points_camera_m[graph.grasp], graph.points_camera_m[lowest], surface)
     plane_xy = plane.to_plane(graph.points_camera_m)
-    configurations = enumerate_configurations(features, graph, layers, plane_xy, diagonal)
+    configurations, complete = enumerate_configurations(features, graph, layers, plane_xy, diagonal)
     return Analysis(
         features=features,
         graph=graph,
@@ -104,6 +106,7 @@ def analyse(features: TowelFeatures, gravity_camera: FloatArray = LEVEL_GRAVITY_
         plane=plane,
         plane_xy=plane_xy,
         configurations=tuple(configurations),
+        search_complete=complete,
     )
 
 

@@ -44,7 +44,15 @@ from unfold_towel.topology.layers import Layer
 SIDES = ("upper", "left", "right", "lower")
 FOLD = "fold"
 KEEP = 4
-"""Configurations kept and reported: the winner and its runners-up."""
+"""Configurations kept and reported: the winner and its runners-up..."""
+KEEP_WITHIN = 4.0
+CHOICES = ("as_hung", "mirrored", "attached")
+"""Placements the rules leave open, which the indicators choose between."""
+SIDES_PER_LAYER = 2
+MAX_EXPANDED = 64
+"""Partial configurations looked at per reading of the diagonal layer: a bound on the
+time a towel whose every layer is open to choice can take (reported, never hidden)."""
+"""... if they score within this of the winner."""
 PRUNE_OUTSIDE = 0.12
 """A placement reaching this fraction of the diagonal outside the towel breaks convexity..."""
 PRUNE_GROWTH = 0.35
@@ -122,6 +130,12 @@ class _Problem:
     corner_at_lowest: bool
     """Two outline edges meet square at the lowest point: it is the opposite corner, and
     the diagonal layer's reach is the towel's size."""
+    expanded: list[int]
+    """Partial configurations looked at so far, per reading of the diagonal layer."""
+    closest: dict[tuple[int, int], tuple[float, int, int]] = field(default_factory=dict)
+    """(layer, other) -> (length difference, own link, its link) of their collinear edges
+    nearest in length: hanging-view geometry, the same in every configuration."""
+    covering: dict[int, bool] = field(default_factory=dict)
 
 
 def enumerate_configurations(
@@ -130,8 +144,9 @@ def enumerate_configurations(
     layers: tuple[Layer, ...],
     plane: FloatArray,
     diagonal: int,
-) -> list[Configuration]:
-    """Every consistent configuration worth keeping, best first (at most ``KEEP``)."""
+) -> tuple[list[Configuration], bool]:
+    """Every consistent configuration worth keeping, best first (at most ``KEEP``), and
+    whether the search went to its end rather than stopping at ``MAX_EXPANDED``."""
     lowest = layers[diagonal].lower
     from_grasp = [i for i, layer in enumerate(layers) if graph.grasp in layer.nodes]
     below = [i for i in range(len(layers)) if i not in from_grasp]
@@ -152,15 +167,19 @@ def enumerate_configurations(
         ),
         diagonal_m=float(np.linalg.norm(plane[lowest] - plane[graph.grasp])),
         corner_at_lowest=_square_outline_corner(graph, layers[diagonal], features),
+        expanded=[0],
     )
     kept: list[Configuration] = []
     alpha = _alpha(problem)
+    complete = True
     for upper_side in ("right", "left"):
         to_towel, size = _diagonal_map(problem, alpha, upper_side)
         start = Placement(diagonal, to_towel, "diagonal", None)
+        problem.expanded[0] = 0
         _search(problem, size, upper_side, alpha, {diagonal: start}, 0.0, 0.0, kept)
+        complete &= problem.expanded[0] <= MAX_EXPANDED
     kept.sort(key=lambda c: -c.score)
-    return kept
+    return kept, complete
 
 
 def _alpha(problem: _Problem) -> float:
@@ -225,14 +244,19 @@ def _search(
     votes: float,
     kept: list[Configuration],
 ) -> None:
+    problem.expanded[0] += 1
+    if problem.expanded[0] > MAX_EXPANDED and kept:
+        return  # many layers the rules leave open: the best found so far stand
     remaining = [i for i in problem.order if i not in placed]
     if not remaining:
         _finish(problem, size, upper_side, alpha, placed, cost, votes, kept)
         return
     # Bound: every open choice could still win its vote, the final indicators both theirs.
     best_possible = votes + len(remaining) + FINAL_VOTES - COST_WEIGHT * cost
-    if len(kept) >= KEEP and best_possible <= min(c.score for c in kept) + TIE:
-        return
+    if kept:
+        floor = kept[-1].score if len(kept) >= KEEP else kept[0].score - KEEP_WITHIN
+        if best_possible <= floor + TIE:
+            return
     layer = remaining[0]
     options = _options(problem, layer, placed)
     scored = []
@@ -241,11 +265,7 @@ def _search(
         too_far = growth > (PRUNE_OUTSIDE if problem.corner_at_lowest else PRUNE_GROWTH)
         if (outside > PRUNE_OUTSIDE or too_far) and len(options) > 1:
             continue  # convexity: the towel is a rectangle
-        vote = (
-            _neighbour_vote(problem, size, option, placed)
-            if option.how in ("as_hung", "mirrored", "attached")
-            else 0.0
-        )
+        vote = _neighbour_vote(problem, size, option, placed) if option.how in CHOICES else 0.0
         scored.append((outside + overlap + _growth_weight(problem) * growth, vote, grown, option))
     if not scored:  # every option breaks convexity: keep the least bad, penalised
         outside, overlap, growth, grown = _costs(problem, size, options[0], placed)
@@ -253,6 +273,8 @@ def _search(
             (outside + overlap + _growth_weight(problem) * growth, 0.0, grown, options[0])
         )
     scored.sort(key=lambda s: COST_WEIGHT * s[0] - s[1])
+    if scored[0][3].how in CHOICES:
+        del scored[SIDES_PER_LAYER:]  # the paper's two: left or right of what is placed
     for extra, vote, grown, option in scored:
         _search(
             problem,
@@ -312,29 +334,48 @@ def _options(problem: _Problem, layer: int, placed: dict[int, Placement]) -> lis
 
 
 def _attachments(problem: _Problem, layer: int, placed: dict[int, Placement]) -> list[Placement]:
-    """A layer from the grasp point set against a placed one, edge from the grasp point to
-    edge from the grasp point, on its far side: where the paper's indicators would connect
-    it when no folding axis does (its own fold is hidden)."""
-    graph, plane = problem.graph, problem.plane
-    if graph.grasp not in problem.layers[layer].nodes:
+    """The layer set against its hanging-view neighbour, along their common line from the
+    grasp point, on the neighbour's far side: where the paper's indicators connect a
+    layer when no folding axis in view does (its own is hidden)."""
+    graph = problem.graph
+    nearest = _nearest_neighbour(problem, layer, placed)
+    if nearest is None:
         return []
-    mine = _grasp_rays(problem, layer)
+    other, mine, theirs = nearest
+    ends = []
+    for link in (mine, theirs):
+        upper, lower = graph.links[link].upper, graph.links[link].lower
+        if graph.grasp not in (upper, lower):
+            return []  # the paper's layers meet at the grasp point
+        ends.append(lower if upper == graph.grasp else upper)
+    ray = problem.plane[ends[0]] - problem.plane[graph.grasp]
+    target = placed[other].apply(problem.plane[ends[1]][None])[0]
+    own = _towel_polygon(problem, placed[other]).mean(axis=0)
     found = []
-    for other, placement in placed.items():
-        if graph.grasp not in problem.layers[other].nodes:
-            continue
-        theirs = [placement.apply(plane[n][None])[0] for n in _grasp_ray_ends(problem, other)]
-        for ray in mine:
-            for target in theirs:
-                for flip in (False, True):
-                    to_towel = _rotation_onto(ray, target, flip)
-                    option = Placement(layer, to_towel, "attached", other)
-                    polygon = _towel_polygon(problem, option)
-                    # On the far side of the shared ray from the layer it is set against.
-                    own = _towel_polygon(problem, placement).mean(axis=0)
-                    if _side(target, polygon.mean(axis=0)) * _side(target, own) < 0.0:
-                        found.append(option)
+    for flip in (False, True):
+        option = Placement(layer, _rotation_onto(ray, target, flip), "attached", other)
+        if _side(target, _towel_polygon(problem, option).mean(axis=0)) * _side(target, own) < 0:
+            found.append(option)
     return found
+
+
+def _nearest_neighbour(
+    problem: _Problem, layer: int, placed: dict[int, Placement]
+) -> tuple[int, int, int] | None:
+    """(placed layer, own link, its link) of the hanging-view neighbour whose edge along
+    this layer's is nearest it in length (the paper's indicator), if any."""
+    best: tuple[float, int, int, int] | None = None
+    for other in placed:
+        if (layer, other) not in problem.closest:
+            pairs = [
+                (abs(_link_length(problem, mine) - _link_length(problem, theirs)), mine, theirs)
+                for mine, theirs in _collinear_links(problem, layer, other)
+            ]
+            problem.closest[layer, other] = min(pairs, default=(math.inf, -1, -1))
+        difference, mine, theirs = problem.closest[layer, other]
+        if mine >= 0 and (best is None or difference < best[0]):
+            best = (difference, other, mine, theirs)
+    return None if best is None else best[1:]
 
 
 def _grasp_ray_ends(problem: _Problem, layer: int) -> list[int]:
@@ -435,15 +476,10 @@ def _neighbour_vote(
     exceptions: when that neighbour is the diagonal layer, or a layer folded from it that
     covers it whole.
     """
-    best: tuple[float, int, int] | None = None
-    for other in placed:
-        for mine, theirs in _collinear_links(problem, option.layer, other):
-            difference = abs(_link_length(problem, mine) - _link_length(problem, theirs))
-            if best is None or difference < best[0]:
-                best = (difference, other, theirs)
-    if best is None:
+    nearest = _nearest_neighbour(problem, option.layer, placed)
+    if nearest is None:
         return 0.0
-    _, other, theirs = best
+    other, _, theirs = nearest
     if other == problem.diagonal or _covers_diagonal(problem, other, placed):
         return 0.0
     link = problem.graph.links[theirs]
@@ -459,10 +495,14 @@ def _covers_diagonal(problem: _Problem, layer: int, placed: dict[int, Placement]
         return False
     if placement.how != "folding_axis":
         return False
-    mine = _ccw(problem.plane[list(problem.layers[layer].nodes)])
-    diagonal = _ccw(problem.plane[list(problem.layers[problem.diagonal].nodes)])
-    shared = convex_intersection(diagonal, mine)
-    return len(shared) >= 3 and polygon_area(shared) >= COVERS * polygon_area(diagonal)
+    if layer not in problem.covering:
+        mine = _ccw(problem.plane[list(problem.layers[layer].nodes)])
+        diagonal = _ccw(problem.plane[list(problem.layers[problem.diagonal].nodes)])
+        shared = convex_intersection(diagonal, mine)
+        problem.covering[layer] = len(shared) >= 3 and polygon_area(
+            shared
+        ) >= COVERS * polygon_area(diagonal)
+    return problem.covering[layer]
 
 
 def _collinear_links(problem: _Problem, i: int, j: int) -> list[tuple[int, int]]:

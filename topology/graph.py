@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from unfold_towel.errors import TopologyError
@@ -55,14 +56,18 @@ class FeatureGraph:
 
     def neighbours(self, node: int) -> list[tuple[int, int]]:
         """(link index, node at its other end) for every link at ``node``."""
-        return [
-            (i, link.other(node))
-            for i, link in enumerate(self.links)
-            if node in (link.upper, link.lower)
-        ]
+        return self._adjacency.get(node, [])
 
     def degree(self, node: int) -> int:
         return len(self.neighbours(node))
+
+    @cached_property
+    def _adjacency(self) -> dict[int, list[tuple[int, int]]]:
+        adjacency: dict[int, list[tuple[int, int]]] = {}
+        for i, link in enumerate(self.links):
+            adjacency.setdefault(link.upper, []).append((i, link.lower))
+            adjacency.setdefault(link.lower, []).append((i, link.upper))
+        return adjacency
 
 
 def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureGraph:

@@ -22,7 +22,7 @@ from unfold_towel.topology.graph import HIDDEN, FeatureGraph
 
 LEVEL_M = 0.005
 """Nodes closer in height than this are level: neither leads up from the other."""
-MAX_SIDE_LINKS = 6
+MAX_SIDE_LINKS = 16
 KINK_DEG = 25.0
 CONCAVE_PX = 10.0
 """A layer's outline may dent inwards by this much (noise, a bent edge)."""
@@ -106,8 +106,12 @@ def _strips(graph: FeatureGraph, layers: list[Layer], fold_edges: frozenset[int]
     for edge in sorted({link.edge for link in graph.links} - used - {HIDDEN}):
         links = [k for k, link in enumerate(graph.links) if link.edge == edge]
         ends = {n for k in links for n in (graph.links[k].upper, graph.links[k].lower)}
-        inner = {n for k in links for n in (graph.links[k].upper, graph.links[k].lower)
-                 if sum(n in (graph.links[j].upper, graph.links[j].lower) for j in links) == 2}
+        inner = {
+            n
+            for k in links
+            for n in (graph.links[k].upper, graph.links[k].lower)
+            if sum(n in (graph.links[j].upper, graph.links[j].lower) for j in links) == 2
+        }
         tips = sorted(ends - inner)
         if len(tips) != 2 or inner:
             continue  # a single stretch between two junctions only
@@ -178,18 +182,22 @@ def _close(
     nearer layers lie inside it.
     """
     best: tuple[float, list[int], list[int]] | None = None
-    for left_nodes, left_links in _sides(graph, left):
-        for right_nodes, right_links in _sides(graph, right):
+    rights = [(nodes, links, set(nodes[:-1])) for nodes, links in _sides(graph, right, budget)]
+    for left_nodes, left_links in _sides(graph, left, budget):
+        before_end = set(left_nodes[:-1])
+        for right_nodes, right_links, right_before_end in rights:
+            if before_end & set(right_nodes) or right_before_end & {left_nodes[-1]}:
+                continue  # the sides cross before they close
             closed = _join(graph, corner, left_nodes, left_links, right_nodes, right_links)
             if closed is None:
                 continue
             nodes, links = closed
             if len(nodes) < 3 or len(set(nodes)) != len(nodes):
                 continue
-            if any(budget[n] <= 0 for n in nodes) or not _convex(graph, nodes):
+            if any(budget[n] <= 0 for n in nodes):
                 continue
             area = _area(graph, nodes) * (1.0 if widest else -1.0)
-            if best is None or area > best[0]:
+            if (best is None or area > best[0]) and _convex(graph, nodes):
                 best = (area, nodes, links)
     if best is None:
         return None
@@ -197,8 +205,11 @@ def _close(
     return Layer(nodes=tuple(nodes), links=tuple(links), shape=_shape(graph, nodes))
 
 
-def _sides(graph: FeatureGraph, first: tuple[int, int]) -> list[tuple[list[int], list[int]]]:
-    """Every way up from a corner that starts along ``first``: (nodes, links) climbing."""
+def _sides(
+    graph: FeatureGraph, first: tuple[int, int], budget: list[int]
+) -> list[tuple[list[int], list[int]]]:
+    """Every way up from a corner that starts along ``first``: (nodes, links) climbing,
+    through junctions that can still serve a layer."""
     heights = graph.heights_m
     found: list[tuple[list[int], list[int]]] = []
     stack = [([first[1]], [first[0]])]
@@ -209,7 +220,9 @@ def _sides(graph: FeatureGraph, first: tuple[int, int]) -> list[tuple[list[int],
         if node == graph.grasp or len(links) >= MAX_SIDE_LINKS:
             continue
         for link, other in graph.neighbours(node):
-            if other not in nodes and heights[other] > heights[node] + LEVEL_M:
+            if other in nodes or budget[other] <= 0:
+                continue
+            if heights[other] > heights[node] + LEVEL_M:
                 stack.append(([*nodes, other], [*links, link]))
     return found
 
@@ -248,14 +261,13 @@ def _convex(graph: FeatureGraph, nodes: list[int]) -> bool:
     folded rectangle is convex, and nearer layers' edges that stick out past it are not
     its outline. Each corner is measured by how far it stands off the line through its
     neighbours, which stays steady where a short edge's direction would not."""
-    points = graph.pixels[nodes]
-    offsets = []
-    for k in range(len(points)):
-        a, b, c = points[k - 1], points[k], points[(k + 1) % len(points)]
-        chord = c - a
-        length = max(float(np.hypot(chord[0], chord[1])), 1e-9)
-        offsets.append(float(chord[0] * (b[1] - a[1]) - chord[1] * (b[0] - a[0])) / length)
-    return min(offsets) > -CONCAVE_PX or max(offsets) < CONCAVE_PX
+    a = graph.pixels[nodes]
+    before, after = np.roll(a, 1, axis=0), np.roll(a, -1, axis=0)
+    chord = after - before
+    lengths = np.maximum(np.hypot(chord[:, 0], chord[:, 1]), 1e-9)
+    offsets = chord[:, 0] * (a[:, 1] - before[:, 1]) - chord[:, 1] * (a[:, 0] - before[:, 0])
+    offsets = offsets / lengths
+    return bool(offsets.min() > -CONCAVE_PX or offsets.max() < CONCAVE_PX)
 
 
 def _area(graph: FeatureGraph, nodes: list[int]) -> float:

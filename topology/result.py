@@ -32,6 +32,7 @@ class TopologyResult:
             "towel_size_m": _round(a.best.size_m, 4),
             "upper_side": a.best.upper_side,
             "tie": a.tied,
+            "search_complete": a.search_complete,
             "layers": [
                 {
                     "shape": layer.shape,

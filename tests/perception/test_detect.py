@@ -8,7 +8,7 @@ from unfold_towel.perception.features import EdgeClass
 from unfold_towel.robots.sim.layered import layered_frame
 from unfold_towel.tasks.perception_bench import score_frame
 
-from tests.perception.conftest import Detect
+from tests.conftest import Detect
 
 
 def test_a_towel_without_folds_is_its_four_sides_and_three_corners(

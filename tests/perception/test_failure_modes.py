@@ -20,7 +20,7 @@ from unfold_towel.robots.sim.layered import layered_frame, random_layered_towel,
 from unfold_towel.robots.sim.truth import SimulatedFrame
 from unfold_towel.tasks.perception_bench import score_frame
 
-from tests.perception.conftest import Detect
+from tests.conftest import Detect
 
 
 def _thin_flap(config: CellConfig, seed: int) -> SimulatedFrame:

@@ -10,7 +10,7 @@ from unfold_towel.perception.debug_image import draw_features
 from unfold_towel.perception.features import EdgeClass, TowelFeatures
 from unfold_towel.robots.sim.layered import layered_frame
 
-from tests.perception.conftest import Detect
+from tests.conftest import Detect
 
 
 def test_json_round_trip(config: CellConfig, detect: Detect) -> None:

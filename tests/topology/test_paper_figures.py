@@ -50,7 +50,12 @@ def test_fig4_layers_are_a_quadrilateral_and_a_triangle_on_it() -> None:
     # The triangle's lower junction is j5 (F), where e4 and e5 meet.
     triangle = analysis.layers[1]
     features = analysis.features
-    at_lower = {i for j in features.junctions if j.pixel == tuple(analysis.graph.pixels[triangle.lower]) for i in j.edges}
+    at_lower = {
+        i
+        for j in features.junctions
+        if j.pixel == tuple(analysis.graph.pixels[triangle.lower])
+        for i in j.edges
+    }
     assert {names[i] for i in at_lower} == {"e3", "e4", "e5"}
 
 
@@ -74,12 +79,19 @@ def test_fig4_unfolds_the_triangle_over_its_folding_axis() -> None:
     assert np.min(np.linalg.norm(flap - [width, 0.0], axis=1)) < 0.01
 
 
-def test_fig5_the_lowest_layer_covers_the_diagonal_and_the_omega_test_names_the_lower_side() -> None:
+def test_fig5_the_lowest_layer_covers_the_diagonal_and_the_omega_test_names_the_lower_side() -> (
+    None
+):
     """Fig. 5: the layer with the lowest point holds the diagonal; whether its edges at that
     point are the lower side or a side is open until the angle test settles it."""
     p = rectangle()
     names = ["upper", "left", "right", "lower"]
-    edges = [("G", "U", "outline"), ("G", "S", "outline"), ("U", "L", "outline"), ("S", "L", "outline")]
+    edges = [
+        ("G", "U", "outline"),
+        ("G", "S", "outline"),
+        ("U", "L", "outline"),
+        ("S", "L", "outline"),
+    ]
     analysis = analyse(drawing(p, edges))
     assert len(analysis.layers) == 1
     diagonal = analysis.layers[analysis.diagonal_layer]
@@ -98,7 +110,12 @@ def test_fig5_a_square_towel_is_a_reported_tie() -> None:
     side = 0.5
     d = side / math.sqrt(2.0)
     p = {"G": (0.0, 0.0), "U": (d, d), "S": (-d, d), "L": (0.0, 2 * d)}
-    edges = [("G", "U", "outline"), ("G", "S", "outline"), ("U", "L", "outline"), ("S", "L", "outline")]
+    edges = [
+        ("G", "U", "outline"),
+        ("G", "S", "outline"),
+        ("U", "L", "outline"),
+        ("S", "L", "outline"),
+    ]
     analysis = analyse(drawing(p, edges))
     first, second = analysis.configurations[:2]
     assert first.score == pytest.approx(second.score, abs=1e-6)
@@ -180,7 +197,8 @@ def test_fig6_a_folding_axis_chain_unfolds_a_flap_folded_twice() -> None:
     chain = {p.layer: p.parent for p in best.placements if p.how == "folding_axis"}
     assert len(chain) == 2
     # One flap hangs off the diagonal layer, the other off that flap.
-    assert sorted(chain.values()).count(analysis.diagonal_layer) == 1
+    first = next(layer for layer, parent in chain.items() if parent == analysis.diagonal_layer)
+    assert set(chain.values()) == {analysis.diagonal_layer, first}
     labels = labels_by_name(analysis, names)
     assert labels == {
         "GS": "left",
@@ -227,7 +245,7 @@ def fig7(exception: str) -> Analysis:
     else:  # X lies against a flap that leaves the diagonal layer in view
         p["F"] = along(p["U"], p["L"], 0.5)
         p["U'"] = mirror(p["U"], p["G"], p["F"])
-        edges = edges[:2] + [("L", "F", "outline"), ("F", "G", "fold")]
+        edges = [*edges[:2], ("L", "F", "outline"), ("F", "G", "fold")]
         edges += [("F", "U'", "outline"), ("U'", "G", "outline")]
         front += ("U'",)
         p["X1"] = (p["U'"][0] - 0.004, p["U'"][1] - 0.004)
@@ -330,4 +348,5 @@ def test_fig8_five_layers_two_groups_and_the_final_indicators_choose() -> None:
         for c in analysis.configurations
         if not np.allclose(c.placements[choice.layer].to_towel, choice.to_towel, atol=1e-3)
     ]
-    assert others and all(c.score <= best.score for c in others)
+    assert others
+    assert all(c.score <= best.score for c in others)
