@@ -21,6 +21,8 @@ from unfold_towel.perception.features import TowelFeatures
 JUNCTION_ON_EDGE_PX = 12.0
 """A junction farther than this from an edge it names is inconsistent, not imprecise."""
 SAME_NODE_PX = 3.0
+TOWARDS_GRASP_PX = 12.0
+LOOSE_ENDS_PX = 16.0
 
 
 HIDDEN = -1
@@ -95,8 +97,13 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
                     f"which passes {distance:.0f} px away"
                 )
             along[e].append((position, k))
+    joined_pixels, joined_points = _join_loose_ends(features, along, pixels)
+    if joined_pixels:
+        pixels = np.concatenate([pixels[:-1], np.array(joined_pixels), pixels[-1:]])
+        points = np.concatenate([points[:-1], np.array(joined_points), points[-1:]])
+        grasp = len(pixels) - 1
     for e, edge in enumerate(edges):
-        if edge.reaches_grasp:
+        if edge.reaches_grasp or _points_to_grasp(edge.pixels, along[e], pixels):
             along[e].append((-np.inf, grasp))
     down = np.asarray(gravity_camera, dtype=np.float64)
     down = down / np.linalg.norm(down)
@@ -119,6 +126,61 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
     return FeatureGraph(
         pixels=pixels, points_camera_m=points, heights_m=heights, links=tuple(links)
     )
+
+
+def _join_loose_ends(
+    features: TowelFeatures, along: list[list[tuple[float, int]]], pixels: FloatArray
+) -> tuple[list[FloatArray], list[FloatArray]]:
+    """Ends of two edges that meet no junction but lie a few pixels apart meet each other:
+    a junction perception missed. Adds each such junction to both edges' stops (numbered
+    after the given junctions) and returns the new nodes' pixels and points."""
+    loose = []
+    for e, edge in enumerate(features.edges):
+        for end in (0, len(edge.pixels) - 1):
+            if end == 0 and edge.reaches_grasp:
+                continue
+            p = edge.pixels[end]
+            if all(np.linalg.norm(pixels[k] - p) > JUNCTION_ON_EDGE_PX for _, k in along[e]):
+                loose.append((e, end, p, edge.points_camera_m[end]))
+    pairs = sorted(
+        (float(np.linalg.norm(a[2] - b[2])), i, j)
+        for i, a in enumerate(loose)
+        for j, b in enumerate(loose)
+        if i < j and a[0] != b[0]
+    )
+    used: set[int] = set()
+    new_pixels: list[FloatArray] = []
+    new_points: list[FloatArray] = []
+    first = len(pixels) - 1  # the grasp point stays last
+    for distance, i, j in pairs:
+        if distance > LOOSE_ENDS_PX or i in used or j in used:
+            continue
+        used |= {i, j}
+        k = first + len(new_pixels)
+        new_pixels.append((loose[i][2] + loose[j][2]) / 2.0)
+        new_points.append((loose[i][3] + loose[j][3]) / 2.0)
+        for e, end, _, _ in (loose[i], loose[j]):
+            position = 0.0 if end == 0 else np.inf
+            along[e].append((position, k))
+    return new_pixels, new_points
+
+
+def _points_to_grasp(
+    polyline: FloatArray, stops: list[tuple[float, int]], pixels: FloatArray
+) -> bool:
+    """An edge whose upper end meets no junction and which, carried on, runs into the
+    grasp point: its top is hidden, and it is taken there (Section II-B, Fig. 3.b)."""
+    top, below = polyline[0], polyline[min(1, len(polyline) - 1)]
+    if any(np.linalg.norm(pixels[k] - top) <= JUNCTION_ON_EDGE_PX for _, k in stops):
+        return False
+    grasp = pixels[-1]
+    up = top - below
+    length = float(np.linalg.norm(up))
+    ahead = float((grasp - top) @ up) / max(length, 1e-9)
+    if length == 0.0 or ahead <= 0.0:
+        return False
+    off = abs(float(up[0] * (grasp[1] - top[1]) - up[1] * (grasp[0] - top[0]))) / length
+    return off <= TOWARDS_GRASP_PX
 
 
 def _position_on(polyline: FloatArray, point: FloatArray) -> tuple[float, float]:
