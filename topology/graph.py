@@ -22,7 +22,8 @@ JUNCTION_ON_EDGE_PX = 12.0
 """A junction farther than this from an edge it names is inconsistent, not imprecise."""
 SAME_NODE_PX = 3.0
 TOWARDS_GRASP_PX = 12.0
-LOOSE_ENDS_PX = 16.0
+LOOSE_ENDS_PX = 30.0
+"""Loose ends whose edges, carried on, meet within this of both ends meet there."""
 
 
 HIDDEN = -1
@@ -141,28 +142,56 @@ def _join_loose_ends(
                 continue
             p = edge.pixels[end]
             if all(np.linalg.norm(pixels[k] - p) > JUNCTION_ON_EDGE_PX for _, k in along[e]):
-                loose.append((e, end, p, edge.points_camera_m[end]))
-    pairs = sorted(
-        (float(np.linalg.norm(a[2] - b[2])), i, j)
-        for i, a in enumerate(loose)
-        for j, b in enumerate(loose)
-        if i < j and a[0] != b[0]
-    )
+                inward = 1 if end == 0 else end - 1
+                loose.append((e, end, inward))
+    candidates = []
+    for i, (e, end, inward) in enumerate(loose):
+        for j, (f, end_f, inward_f) in enumerate(loose):
+            if j <= i or e == f:
+                continue
+            a, b = features.edges[e], features.edges[f]
+            corner = _meeting(a.pixels[end], a.pixels[inward], b.pixels[end_f], b.pixels[inward_f])
+            reach = max(
+                float(np.linalg.norm(corner - a.pixels[end])),
+                float(np.linalg.norm(corner - b.pixels[end_f])),
+            )
+            if reach <= LOOSE_ENDS_PX:
+                candidates.append((reach, i, j, corner))
     used: set[int] = set()
     new_pixels: list[FloatArray] = []
     new_points: list[FloatArray] = []
     first = len(pixels) - 1  # the grasp point stays last
-    for distance, i, j in pairs:
-        if distance > LOOSE_ENDS_PX or i in used or j in used:
+    for _, i, j, corner in sorted(candidates, key=lambda c: c[0]):
+        if i in used or j in used:
             continue
         used |= {i, j}
         k = first + len(new_pixels)
-        new_pixels.append((loose[i][2] + loose[j][2]) / 2.0)
-        new_points.append((loose[i][3] + loose[j][3]) / 2.0)
-        for e, end, _, _ in (loose[i], loose[j]):
-            position = 0.0 if end == 0 else np.inf
-            along[e].append((position, k))
+        new_pixels.append(corner)
+        ends = []
+        for e, end, inward in (loose[i], loose[j]):
+            edge = features.edges[e]
+            u = edge.pixels[end] - edge.pixels[inward]
+            t = float((corner - edge.pixels[end]) @ u) / max(float(u @ u), 1e-9)
+            step = edge.points_camera_m[end] - edge.points_camera_m[inward]
+            ends.append(edge.points_camera_m[end] + t * step)  # carried on in 3D alike
+        new_points.append((ends[0] + ends[1]) / 2.0)
+        for e, end, _ in (loose[i], loose[j]):
+            along[e].append((0.0 if end == 0 else np.inf, k))
     return new_pixels, new_points
+
+
+def _meeting(p: FloatArray, p_in: FloatArray, q: FloatArray, q_in: FloatArray) -> FloatArray:
+    """Where two edges ending at p and q (coming from p_in and q_in) would meet, carried
+    on straight; their ends' midpoint when they run (nearly) parallel."""
+    u, v = p - p_in, q - q_in
+    cross = float(u[0] * v[1] - u[1] * v[0])
+    scale = float(np.linalg.norm(u) * np.linalg.norm(v))
+    if abs(cross) < 0.1 * max(scale, 1e-9):
+        result: FloatArray = (p + q) / 2.0
+        return result
+    t = float((q - p)[0] * v[1] - (q - p)[1] * v[0]) / cross
+    meeting: FloatArray = p + t * u
+    return meeting
 
 
 def _points_to_grasp(
