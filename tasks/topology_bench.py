@@ -38,7 +38,7 @@ from unfold_towel.tasks.perception_bench import (
     polyline_samples,
     wanted_edges,
 )
-from unfold_towel.tasks.truth_features import canonical_towel, true_label, truth_features
+from unfold_towel.tasks.truth_features import canonical_towel, true_labels, truth_features
 from unfold_towel.topology.analysis import Analysis, analyse
 from unfold_towel.topology.grasp import BORDER_PX, GRIPPER_CLEARANCE_M
 from unfold_towel.topology.result import TopologyResult, infer_topology
@@ -162,11 +162,13 @@ def configuration_correct(analysis: Analysis, truth: FrameTruth) -> bool:
     labels = analysis.edge_labels(analysis.best)
     wanted = wanted_edges(truth, grasp)
     got = [_covering_label(edge, features, labels, grasp) for edge in wanted]
-    want = [true_label(edge, truth) for edge in wanted]
-    if got == want:
+    want = [true_labels(edge, truth) for edge in wanted]
+    if all(g in w for g, w in zip(got, want, strict=True)):
         return True
     w, h = truth.towel_size_m
-    return max(w, h) / min(w, h) < NEAR_SQUARE and got == [SWAPPED[x] for x in want]
+    return max(w, h) / min(w, h) < NEAR_SQUARE and all(
+        SWAPPED.get(g, g) in w for g, w in zip(got, want, strict=True)
+    )
 
 
 def _covering_label(

@@ -21,6 +21,7 @@ GRASP_ZONE_PX = 16.0
 JUNCTION_PX = 4.0
 ON_SIDE_M = 0.01
 """A true edge lies on a side of the towel when both its ends are this close to it."""
+THIN_FOLD_M = 0.025
 
 
 def truth_features(
@@ -88,8 +89,24 @@ def canonical_towel(truth: FrameTruth) -> tuple[FloatArray, tuple[float, float]]
     return np.array([[0.0, 1.0], [1.0, 0.0]]), (h, w)
 
 
+def true_labels(edge: EdgeTruth, truth: FrameTruth) -> frozenset[str]:
+    """The labels a true edge may be given: its own, and for a fold that runs within
+    2.5 cm of a side (a strip narrower than a finger folded over), that side too."""
+    label = true_label(edge, truth)
+    if label != "fold":
+        return frozenset({label})
+    side, distance = _nearest_side(edge, truth)
+    return frozenset({label, side}) if distance <= THIN_FOLD_M else frozenset({label})
+
+
 def true_label(edge: EdgeTruth, truth: FrameTruth) -> str:
     """The side of the unfolded towel a true edge lies on, or "fold"."""
+    side, distance = _nearest_side(edge, truth)
+    return side if distance <= ON_SIDE_M else "fold"
+
+
+def _nearest_side(edge: EdgeTruth, truth: FrameTruth) -> tuple[str, float]:
+    """The side both ends of a true edge lie nearest, and how far the farther end is."""
     swap, (width, height) = canonical_towel(truth)
     ends = edge.towel_ab[[0, -1]] @ swap.T
     distance = {
@@ -99,7 +116,7 @@ def true_label(edge: EdgeTruth, truth: FrameTruth) -> str:
         "lower": np.abs(ends[:, 1] - height),
     }
     side = min(distance, key=lambda s: float(distance[s].max()))
-    return side if float(distance[side].max()) <= ON_SIDE_M else "fold"
+    return side, float(distance[side].max())
 
 
 def _nearest_point(pixel: FloatArray, edges: list[Edge]) -> FloatArray:

@@ -313,11 +313,11 @@ def _options(problem: _Problem, layer: int, placed: dict[int, Placement]) -> lis
                 problem.plane[problem.graph.links[link].upper],
                 problem.plane[problem.graph.links[link].lower],
             )
-            if _same_side(problem, layer, other, a, b):
-                options.append(
-                    Placement(layer, placement.to_towel @ _reflection(a, b), "folding_axis", other)
-                )
-            else:
+            # Folded over the common edge; or, side by side across it, perhaps one sheet.
+            options.append(
+                Placement(layer, placement.to_towel @ _reflection(a, b), "folding_axis", other)
+            )
+            if not _same_side(problem, layer, other, a, b):
                 options.append(Placement(layer, placement.to_towel, "continues", other))
     if options:
         return _distinct(options)
