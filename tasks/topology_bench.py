@@ -16,6 +16,7 @@ Three baselines pick from the true outline in the same frames.
 
 from __future__ import annotations
 
+import itertools
 import statistics
 import time
 from dataclasses import asdict, dataclass, field
@@ -182,11 +183,12 @@ def _covering_label(
     if not len(points):
         return "missing"
     votes = np.full(len(points), -1)
+    nearest = np.full(len(points), np.inf)
     cos_limit = np.cos(np.radians(EDGE_ANGLE_DEG))
     for index, detected in enumerate(features.edges):
         if index not in labels:
             continue
-        for a, b in zip(detected.pixels[:-1], detected.pixels[1:], strict=True):
+        for a, b in itertools.pairwise(detected.pixels):
             ab = b - a
             length2 = float(ab @ ab)
             if length2 < 1e-12:
@@ -194,7 +196,8 @@ def _covering_label(
             t = np.clip((points - a) @ ab / length2, 0.0, 1.0)
             distance = np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
             aligned = np.abs(directions @ (ab / np.sqrt(length2))) >= cos_limit
-            votes[(distance <= EDGE_DISTANCE_PX) & aligned & (votes < 0)] = index
+            better = (distance <= EDGE_DISTANCE_PX) & aligned & (distance < nearest)
+            votes[better], nearest[better] = index, distance[better]
     covered = votes >= 0
     if covered.mean() < COVERED_FRACTION:
         return "missing"
