@@ -115,30 +115,61 @@ def _strips(graph: FeatureGraph, layers: list[Layer], fold_edges: frozenset[int]
         tips = sorted(ends - inner)
         if len(tips) != 2 or inner:
             continue  # a single stretch between two junctions only
-        a, b = tips
+        taken = {k for layer in layers for k in layer.links}
         for layer in layers:
-            if a not in layer.nodes or b not in layer.nodes:
-                continue
-            piece = _folded_piece(graph, layer, a, b, links[0], fold_edges)
-            if piece is not None:
-                found.append(piece)
+            for a, b in (tips, tips[::-1]):
+                if a not in layer.nodes:
+                    continue
+                # From b back into the layer: directly, or by one more edge of the strip's
+                # own (its top, when that ends on the layer's outline beside the corner).
+                ways = [([b], [links[0]])] if b in layer.nodes else []
+                ways += [
+                    ([c, b], [k, links[0]])
+                    for k, c in graph.neighbours(b)
+                    if k not in taken and c in layer.nodes and c != a
+                ]
+                for path, closing in ways:
+                    piece = _folded_piece(graph, layer, a, path, closing, fold_edges)
+                    if piece is not None:
+                        found.append(piece)
+                        break
+                else:
+                    continue
                 break
+            else:
+                continue
+            break
     return found
 
 
 def _folded_piece(
-    graph: FeatureGraph, layer: Layer, a: int, b: int, link: int, fold_edges: frozenset[int]
+    graph: FeatureGraph,
+    layer: Layer,
+    a: int,
+    path: list[int],
+    closing: list[int],
+    fold_edges: frozenset[int],
 ) -> Layer | None:
+    """The part of ``layer`` cut off by the path from ``path[0]`` (a node of it) through
+    the rest of ``path`` to ``a``, along ``closing`` links, if just one part holds a fold."""
     k = len(layer.nodes)
-    i, j = layer.nodes.index(a), layer.nodes.index(b)
+    i, j = layer.nodes.index(a), layer.nodes.index(path[0])
+    middle = path[1:]
     pieces = []
     for start, stop in ((i, j), (j, i)):
         nodes = [layer.nodes[(start + t) % k] for t in range((stop - start) % k + 1)]
         links = [layer.links[(start + t) % k] for t in range((stop - start) % k)]
-        pieces.append((nodes, [*links, link]))
+        if start == i:  # a ... path[0], then on through the path back to a
+            pieces.append(([*nodes, *middle], [*links, *closing]))
+        else:  # path[0] ... a, then back along the path reversed
+            pieces.append(([*nodes, *middle[::-1]], [*links, *closing[::-1]]))
     if any(len(nodes) < 3 for nodes, _ in pieces):
         return None  # the edge doubles one of the layer's own: it cuts nothing off
-    folded = [p for p in pieces if any(graph.links[x].edge in fold_edges for x in p[1][:-1])]
+    folded = [
+        p
+        for p in pieces
+        if any(graph.links[x].edge in fold_edges for x in p[1][: len(p[1]) - len(closing)])
+    ]
     if len(folded) != 1:
         return None
     nodes, links = folded[0]
