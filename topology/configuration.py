@@ -72,7 +72,7 @@ SIZE_SCALE = 0.03
 """Difference of the sides, as a fraction of the diagonal, casting a full vote."""
 SIDE_TOLERANCE = 0.05
 """An edge lies on a side when both its ends are this fraction of the diagonal from it."""
-SURE_FRACTION = 0.2
+SURE_FRACTION = 0.4
 """... and this fraction of that when perception took the edge for a fold."""
 COVERS = 0.9
 """Share of the diagonal layer a flap must hide to cover it whole (Fig. 7.a), given that
