@@ -97,11 +97,7 @@ def analyse(features: TowelFeatures, gravity_camera: FloatArray = LEVEL_GRAVITY_
     surface = np.concatenate([edge.points_camera_m for edge in features.edges])
     plane = hang_plane(graph.points_camera_m[graph.grasp], graph.points_camera_m[lowest], surface)
     plane_xy = plane.to_plane(graph.points_camera_m)
-    down = np.asarray(gravity_camera, dtype=np.float64)
-    vertical = np.array([down @ plane.across, down @ plane.down])
-    configurations, complete = enumerate_configurations(
-        features, graph, layers, plane_xy, vertical, diagonal
-    )
+    configurations, complete = enumerate_configurations(features, graph, layers, plane_xy, diagonal)
     return Analysis(
         features=features,
         graph=graph,

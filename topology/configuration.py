@@ -59,9 +59,6 @@ PRUNE_GROWTH = 0.35
 """... and so does one pushing its far sides out by this much."""
 GROWTH_WEIGHT = 0.5
 SQUARE_DEG = 10.0
-PLUMB_RATIOS = (0.2, 5.0)
-"""Width-to-height ratios a plumb diagonal may imply; outside them the sides' direction
-is off and the reach alone gives the size."""
 """Growing the towel past the diagonal layer's reach costs less than crossing its sides:
 a fold may have hidden the opposite corner."""
 COST_WEIGHT = 20.0
@@ -126,9 +123,6 @@ class _Problem:
     layers: tuple[Layer, ...]
     plane: FloatArray
     """(n, 2) node positions in the hang plane."""
-    vertical: FloatArray
-    """(2,) gravity's direction in the hang plane: a towel hung by a corner hangs with its
-    diagonal along it."""
     diagonal: int
     order: tuple[int, ...]
     fold_edges: frozenset[int]
@@ -149,7 +143,6 @@ def enumerate_configurations(
     graph: FeatureGraph,
     layers: tuple[Layer, ...],
     plane: FloatArray,
-    vertical: FloatArray,
     diagonal: int,
 ) -> tuple[list[Configuration], bool]:
     """Every consistent configuration worth keeping, best first (at most ``KEEP``), and
@@ -167,7 +160,6 @@ def enumerate_configurations(
         graph=graph,
         layers=layers,
         plane=plane,
-        vertical=np.asarray(vertical, dtype=np.float64) / np.linalg.norm(vertical),
         diagonal=diagonal,
         order=order,
         fold_edges=frozenset(
@@ -231,29 +223,15 @@ def _alpha(problem: _Problem) -> float:
 def _diagonal_map(
     problem: _Problem, alpha: float, upper_side: str
 ) -> tuple[FloatArray, tuple[float, float]]:
-    """The diagonal layer's map, and the towel's size.
-
-    The size is how far the layer reaches along each side from the held corner,
-    stretched where needed so that the diagonal hangs plumb: when a fold has taken
-    the opposite corner away, the side that still shows its full length gives the
-    other's.
-    """
+    """The diagonal layer's map, and the towel's size: how far the layer reaches along
+    each side from the held corner (to the lowest point, when it is the opposite corner)."""
     right = np.array([math.sin(alpha), math.cos(alpha)])
     left = np.array([-math.cos(alpha), math.sin(alpha)])
     upper, side = (right, left) if upper_side == "right" else (left, right)
     to_towel = np.zeros((2, 3))
     to_towel[0, :2], to_towel[1, :2] = upper, side
     corners = problem.plane[list(problem.layers[problem.diagonal].nodes)] @ to_towel[:, :2].T
-    width, height = float(corners[:, 0].max()), float(corners[:, 1].max())
-    g = problem.vertical
-    across_upper = float(upper[0] * g[1] - upper[1] * g[0])
-    across_side = float(side[0] * g[1] - side[1] * g[0])
-    if abs(across_upper) > 1e-6:
-        ratio = -across_side / across_upper  # width / height for a plumb diagonal
-        if PLUMB_RATIOS[0] <= ratio <= PLUMB_RATIOS[1]:
-            width = max(width, ratio * height)
-            height = width / ratio
-    return to_towel, (width, height)
+    return to_towel, (float(corners[:, 0].max()), float(corners[:, 1].max()))
 
 
 def _search(
