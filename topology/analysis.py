@@ -9,7 +9,7 @@ import numpy as np
 from unfold_towel.errors import TopologyError
 from unfold_towel.geometry import FloatArray
 from unfold_towel.perception.features import EdgeKind, TowelFeatures
-from unfold_towel.topology.configuration import FOLD, Configuration, enumerate_configurations
+from unfold_towel.topology.configuration import Configuration, enumerate_configurations
 from unfold_towel.topology.graph import HIDDEN, FeatureGraph, build_graph
 from unfold_towel.topology.hang_plane import HangPlane, hang_plane
 from unfold_towel.topology.layers import Layer, extract_layers
@@ -125,6 +125,3 @@ def _check_in_view(features: TowelFeatures) -> None:
                 "the towel runs out of the image: its lowest point may not be in view; "
                 "hang it higher or move the camera back"
             )
-
-
-__all__ = ["FOLD", "Analysis", "analyse"]

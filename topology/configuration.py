@@ -378,17 +378,6 @@ def _nearest_neighbour(
     return None if best is None else best[1:]
 
 
-def _grasp_ray_ends(problem: _Problem, layer: int) -> list[int]:
-    nodes = problem.layers[layer].nodes
-    k = nodes.index(problem.graph.grasp)
-    return [nodes[k - 1], nodes[(k + 1) % len(nodes)]]
-
-
-def _grasp_rays(problem: _Problem, layer: int) -> list[FloatArray]:
-    g = problem.plane[problem.graph.grasp]
-    return [problem.plane[n] - g for n in _grasp_ray_ends(problem, layer)]
-
-
 def _rotation_onto(ray: FloatArray, target: FloatArray, flip: bool) -> FloatArray:
     """(2, 3) isometry fixing the origin (the held corner) that turns ``ray`` onto
     ``target``'s direction, mirrored first when ``flip``."""

@@ -32,12 +32,6 @@ class HangPlane:
         offset = np.asarray(points_camera_m, dtype=np.float64).reshape(-1, 3) - self.origin_camera_m
         return np.stack([offset @ self.across, offset @ self.down], axis=1)
 
-    @property
-    def normal(self) -> FloatArray:
-        """(3,) unit normal towards the camera."""
-        n: FloatArray = np.cross(self.down, self.across).astype(np.float64)
-        return n if float(n @ self.origin_camera_m) < 0.0 else -n
-
 
 def hang_plane(grasp: FloatArray, lowest: FloatArray, surface: FloatArray) -> HangPlane:
     """The plane through the diagonal that best fits ``surface``, (n, 3) towel points.
