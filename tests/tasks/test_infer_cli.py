@@ -105,3 +105,18 @@ def test_bench_topology_beats_its_baselines(config: CellConfig) -> None:
     assert bench.grasp_excess_cm_median < 2.0
     for name, figures in bench.baselines.items():
         assert figures["grasp_excess_cm_median"] > bench.grasp_excess_cm_median, name
+
+
+def test_infer_towel_out_of_view_fails_and_writes_nothing(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Seed 9's towel hangs past the bottom of the picture: topology refuses it."""
+    frames = tmp_path / "frames"
+    assert main(["simulate", "--source", "layered", "--seed", "9", "--out", str(frames)]) == 0
+    out, png = tmp_path / "result.json", tmp_path / "result.png"
+    assert _infer(frames / "000000", out, "--debug-png", str(png)) == 1
+    error = capsys.readouterr().err.strip()
+    assert error.count("\n") == 0
+    assert "runs out of the image" in error
+    assert not out.exists()
+    assert not png.exists()
