@@ -45,16 +45,6 @@ def rotation_from_rpy(rpy: npt.ArrayLike) -> FloatArray:
     )
 
 
-def rpy_from_rotation(rotation: npt.ArrayLike) -> FloatArray:
-    """Inverse of :func:`rotation_from_rpy`, pitch in [-pi/2, pi/2]."""
-    r = np.asarray(rotation, dtype=np.float64)
-    pitch = np.arctan2(-r[2, 0], np.hypot(r[0, 0], r[1, 0]))
-    if np.isclose(np.cos(pitch), 0.0, atol=1e-9):
-        # Gimbal lock: only roll - yaw (or roll + yaw) is defined; put it all in roll.
-        return np.array([np.arctan2(r[0, 1], r[1, 1]), pitch, 0.0])
-    return np.array([np.arctan2(r[2, 1], r[2, 2]), pitch, np.arctan2(r[1, 0], r[0, 0])])
-
-
 def pose_from_xyz_rpy(xyz: npt.ArrayLike, rpy: npt.ArrayLike) -> HomogeneousMatrix:
     pose = np.eye(4)
     pose[:3, :3] = rotation_from_rpy(rpy)
