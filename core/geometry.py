@@ -9,6 +9,7 @@ optical frames).
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass
 from typing import TypeAlias
@@ -187,3 +188,35 @@ def _crossing(
 ) -> tuple[float, float]:
     f = t / (t - s)
     return (q[0] + f * (p[0] - q[0]), q[1] + f * (p[1] - q[1]))
+
+
+def project_onto_polyline(
+    polyline: FloatArray, points: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """For (n, 2) points, the arc length along a (k, 2) polyline of the nearest point on it,
+    and the distance to that point: where a pixel lies along an edge."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    best = np.full(len(points), np.inf)
+    along = np.zeros(len(points))
+    travelled = 0.0
+    for a, b in itertools.pairwise(np.asarray(polyline, dtype=np.float64)):
+        ab = b - a
+        length = float(np.hypot(ab[0], ab[1]))
+        t = np.clip((points - a) @ ab / max(length * length, 1e-12), 0.0, 1.0)
+        distance = np.linalg.norm(a + t[:, None] * ab - points, axis=1)
+        closer = distance < best
+        best[closer] = distance[closer]
+        along[closer] = travelled + t[closer] * length
+        travelled += length
+    return along, best
+
+
+def values_along_polyline(
+    polyline: FloatArray, values: FloatArray, arc_length: FloatArray
+) -> FloatArray:
+    """(n, d) values given at a polyline's vertices, interpolated at arc lengths along it."""
+    vertices = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(polyline, axis=0), axis=1))])
+    result: FloatArray = np.stack(
+        [np.interp(arc_length, vertices, values[:, j]) for j in range(values.shape[1])], axis=1
+    )
+    return result

@@ -18,7 +18,12 @@ from unfold_towel.perception.evidence import gather_evidence
 from unfold_towel.perception.features import Edge, EdgeKind, Junction, TowelFeatures
 from unfold_towel.perception.lines import extract_segments
 from unfold_towel.perception.params import PerceptionParams
-from unfold_towel.perception.segmentation import BoolImage, segment_towel, validate_frame
+from unfold_towel.perception.segmentation import (
+    BoolImage,
+    Segmentation,
+    segment_towel,
+    validate_frame,
+)
 
 DEPTH_WINDOW_PX = 3
 NEAR_PERCENTILE = 25.0
@@ -31,7 +36,18 @@ def detect_features(
     grasp_point_camera_m: FloatArray | None = None,
     params: PerceptionParams | None = None,
 ) -> TowelFeatures:
-    """The seed paper's Section II-A on one frame.
+    """The seed paper's Section II-A on one frame (see ``detect``)."""
+    return detect(frame, grasp_pixel, grasp_point_camera_m, params)[0]
+
+
+def detect(
+    frame: DepthFrame,
+    grasp_pixel: tuple[float, float],
+    grasp_point_camera_m: FloatArray | None = None,
+    params: PerceptionParams | None = None,
+) -> tuple[TowelFeatures, Segmentation]:
+    """The seed paper's Section II-A on one frame, with the towel's segmentation it
+    found on the way (what callers that map every towel pixel need too).
 
     ``grasp_pixel`` is where gripper A holds the towel, from forward kinematics
     through the camera model; ``grasp_point_camera_m`` is that point in 3D when
@@ -97,7 +113,7 @@ def detect_features(
             )
         )
     g = segmentation.grasp_point_camera_m
-    return TowelFeatures(
+    features = TowelFeatures(
         edges=tuple(edges),
         junctions=tuple(junctions),
         grasp_pixel=(float(grasp[0]), float(grasp[1])),
@@ -105,6 +121,7 @@ def detect_features(
         image_size=size,
         towel_pixels=int(mask.sum()),
     )
+    return features, segmentation
 
 
 def _near_depth(depth: npt.NDArray[np.float32], mask: BoolImage, pixel: FloatArray) -> float:

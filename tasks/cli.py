@@ -68,32 +68,31 @@ def _parser() -> argparse.ArgumentParser:
     simulate.add_argument("--count", type=int, default=1)
     simulate.add_argument("--out", type=Path, required=True)
     simulate.add_argument("--config", type=Path, default=None, dest="bench_config")
-    features = commands.add_parser(
-        "features", help="find the towel's edges and junctions in a recorded depth frame"
-    )
-    features.add_argument("--depth", type=Path, required=True, help="16-bit depth PNG, mm")
-    features.add_argument("--camera", type=Path, required=True, help="the frame's camera YAML")
-    features.add_argument("--out", type=Path, required=True, help="FEATURES.json to write")
-    features.add_argument("--debug-png", type=Path, default=None, help="picture of the features")
-    features.add_argument(
-        "--grasp-pixel",
-        default=None,
-        help="U,V where gripper A holds the towel (default: the cell's hold pose projected)",
-    )
-    features.add_argument("--config", type=Path, default=None, dest="bench_config")
-    infer = commands.add_parser(
-        "infer", help="perception and topology on a recorded frame: layers, labels, grasp target"
-    )
-    infer.add_argument("--depth", type=Path, required=True, help="16-bit depth PNG, mm")
-    infer.add_argument("--camera", type=Path, required=True, help="the frame's camera YAML")
-    infer.add_argument("--out", type=Path, required=True, help="RESULT.json to write")
-    infer.add_argument("--debug-png", type=Path, default=None, help="picture of the analysis")
-    infer.add_argument(
-        "--grasp-pixel",
-        default=None,
-        help="U,V where gripper A holds the towel (default: the cell's hold pose projected)",
-    )
-    infer.add_argument("--config", type=Path, default=None, dest="bench_config")
+    for name, help_text, out, picture in (
+        (
+            "features",
+            "find the towel's edges and junctions in a recorded depth frame",
+            "FEATURES.json",
+            "the features",
+        ),
+        (
+            "infer",
+            "perception and topology on a recorded frame: layers, labels, grasp target",
+            "RESULT.json",
+            "the analysis",
+        ),
+    ):
+        recorded = commands.add_parser(name, help=help_text)
+        recorded.add_argument("--depth", type=Path, required=True, help="16-bit depth PNG, mm")
+        recorded.add_argument("--camera", type=Path, required=True, help="the frame's camera YAML")
+        recorded.add_argument("--out", type=Path, required=True, help=f"{out} to write")
+        recorded.add_argument("--debug-png", type=Path, default=None, help=f"picture of {picture}")
+        recorded.add_argument(
+            "--grasp-pixel",
+            default=None,
+            help="U,V where gripper A holds the towel (default: the cell's hold pose projected)",
+        )
+        recorded.add_argument("--config", type=Path, default=None, dest="bench_config")
     return parser
 
 

@@ -13,10 +13,8 @@ import numpy as np
 import numpy.typing as npt
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray
-from unfold_towel.perception.detect import detect_features
+from unfold_towel.perception.detect import detect
 from unfold_towel.perception.features import TowelFeatures
-from unfold_towel.perception.params import PerceptionParams
-from unfold_towel.perception.segmentation import segment_towel
 from unfold_towel.topology.result import TopologyResult, infer_topology
 from unfold_towel.topology.surface import towel_coordinates
 
@@ -39,13 +37,12 @@ def infer(
     frame: DepthFrame, grasp_pixel: tuple[float, float], grasp_point: FloatArray | None
 ) -> Inference:
     start = time.perf_counter()
-    features = detect_features(frame, grasp_pixel, grasp_point)
+    features, segmentation = detect(frame, grasp_pixel, grasp_point)
     perceived = time.perf_counter()
     result = infer_topology(features, gravity_in_camera(frame))
     analysed = time.perf_counter()
-    mask = segment_towel(frame, grasp_pixel, grasp_point, PerceptionParams()).mask
     towel_xy = towel_coordinates(
-        result.analysis, result.analysis.best, frame.points_camera_m(), mask
+        result.analysis, result.analysis.best, frame.points_camera_m(), segmentation.mask
     )
     done = time.perf_counter()
     timed = replace(

@@ -255,18 +255,28 @@ def _covered(polyline: FloatArray, others: list[FloatArray], grasp_pixel: FloatA
     if not len(points):
         return 1.0
     covered = np.zeros(len(points), dtype=bool)
-    cos_limit = np.cos(np.radians(EDGE_ANGLE_DEG))
     for other in others:
-        for a, b in itertools.pairwise(other):
-            ab = b - a
-            length2 = float(ab @ ab)
-            if length2 < 1e-12:
-                continue
-            t = np.clip((points - a) @ ab / length2, 0.0, 1.0)
-            distance = np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
-            aligned = np.abs(directions @ (ab / np.sqrt(length2))) >= cos_limit
-            covered |= (distance <= EDGE_DISTANCE_PX) & aligned
+        covered |= aligned_distance(points, directions, other) <= EDGE_DISTANCE_PX
     return float(covered.mean())
+
+
+def aligned_distance(
+    points: FloatArray, directions: FloatArray, polyline: FloatArray
+) -> FloatArray:
+    """Per sample (point and unit direction), the distance to the nearest segment of a
+    polyline running within 10 degrees of it; infinite when none does."""
+    best = np.full(len(points), np.inf)
+    cos_limit = np.cos(np.radians(EDGE_ANGLE_DEG))
+    for a, b in itertools.pairwise(polyline):
+        ab = b - a
+        length2 = float(ab @ ab)
+        if length2 < 1e-12:
+            continue
+        t = np.clip((points - a) @ ab / length2, 0.0, 1.0)
+        distance = np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
+        aligned = np.abs(directions @ (ab / np.sqrt(length2))) >= cos_limit
+        best = np.where(aligned, np.minimum(best, distance), best)
+    return best
 
 
 def _best_truth(

@@ -16,7 +16,6 @@ Three baselines pick from the true outline in the same frames.
 
 from __future__ import annotations
 
-import itertools
 import statistics
 import time
 from dataclasses import asdict, dataclass, field
@@ -25,7 +24,7 @@ import numpy as np
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.errors import PerceptionError, TopologyError
 from unfold_towel.frame import DepthFrame
-from unfold_towel.geometry import FloatArray
+from unfold_towel.geometry import FloatArray, project_onto_polyline, values_along_polyline
 from unfold_towel.perception.detect import detect_features
 from unfold_towel.perception.features import TowelFeatures
 from unfold_towel.robots.sim.sources import simulated_frame
@@ -33,9 +32,9 @@ from unfold_towel.robots.sim.truth import EdgeTruth, FrameTruth
 from unfold_towel.tasks.drawn_features import fan_features, flapped_features
 from unfold_towel.tasks.hold import grasp_from_cell
 from unfold_towel.tasks.perception_bench import (
-    EDGE_ANGLE_DEG,
     EDGE_DISTANCE_PX,
     GRASP_ZONE_PX,
+    aligned_distance,
     polyline_samples,
     wanted_edges,
 )
@@ -184,20 +183,12 @@ def _covering_label(
         return "missing"
     votes = np.full(len(points), -1)
     nearest = np.full(len(points), np.inf)
-    cos_limit = np.cos(np.radians(EDGE_ANGLE_DEG))
     for index, detected in enumerate(features.edges):
         if index not in labels:
             continue
-        for a, b in itertools.pairwise(detected.pixels):
-            ab = b - a
-            length2 = float(ab @ ab)
-            if length2 < 1e-12:
-                continue
-            t = np.clip((points - a) @ ab / length2, 0.0, 1.0)
-            distance = np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
-            aligned = np.abs(directions @ (ab / np.sqrt(length2))) >= cos_limit
-            better = (distance <= EDGE_DISTANCE_PX) & aligned & (distance < nearest)
-            votes[better], nearest[better] = index, distance[better]
+        distance = aligned_distance(points, directions, detected.pixels)
+        better = (distance <= EDGE_DISTANCE_PX) & (distance < nearest)
+        votes[better], nearest[better] = index, distance[better]
     covered = votes >= 0
     if covered.mean() < COVERED_FRACTION:
         return "missing"
@@ -226,9 +217,9 @@ def _pinchable(
         samples, _ = polyline_samples(edge.pixels)
         if not len(samples):
             continue
-        s = _arc_fraction(edge.pixels, samples)
-        ab = _interpolate(edge.pixels, edge.towel_ab, s)
-        xyz = _interpolate(edge.pixels, edge.points_in_camera, s)
+        along, _ = project_onto_polyline(edge.pixels, samples)
+        ab = values_along_polyline(edge.pixels, edge.towel_ab, along)
+        xyz = values_along_polyline(edge.pixels, edge.points_in_camera, along)
         inside = (
             (samples[:, 0] >= BORDER_PX)
             & (samples[:, 0] <= width - 1 - BORDER_PX)
@@ -272,8 +263,8 @@ def _corner_distance(truth: FrameTruth, pixel: tuple[float, float]) -> float:
         k = int(np.argmin(d))
         if d[k] < best:
             best = float(d[k])
-            s = _arc_fraction(edge.pixels, samples[k : k + 1])
-            best_ab = _interpolate(edge.pixels, edge.towel_ab, s)[0]
+            along, _ = project_onto_polyline(edge.pixels, samples[k : k + 1])
+            best_ab = values_along_polyline(edge.pixels, edge.towel_ab, along)[0]
     if best_ab is None or best > EDGE_DISTANCE_PX:
         u, v = round(float(p[0])), round(float(p[1]))
         window = truth.towel_ab[max(v - 3, 0) : v + 4, max(u - 3, 0) : u + 4].reshape(-1, 2)
@@ -306,30 +297,6 @@ def analysis_ms(features: TowelFeatures) -> float:
         analyse(features)
         times.append((time.perf_counter() - start) * 1000.0)
     return round(statistics.median(times), 3)
-
-
-def _arc_fraction(polyline: FloatArray, points: FloatArray) -> FloatArray:
-    """Fraction along a polyline's length of the nearest point to each of ``points``."""
-    lengths = np.linalg.norm(np.diff(polyline, axis=0), axis=1)
-    total = max(float(lengths.sum()), 1e-9)
-    starts = np.concatenate([[0.0], np.cumsum(lengths)])
-    best = np.full(len(points), np.inf)
-    fraction = np.zeros(len(points))
-    for i in range(len(polyline) - 1):
-        a, ab = polyline[i], polyline[i + 1] - polyline[i]
-        t = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-        d = np.linalg.norm(points - (a + t[:, None] * ab), axis=1)
-        closer = d < best
-        best[closer] = d[closer]
-        fraction[closer] = (starts[i] + t[closer] * lengths[i]) / total
-    return fraction
-
-
-def _interpolate(polyline: FloatArray, values: FloatArray, fraction: FloatArray) -> FloatArray:
-    """Values given at a polyline's vertices, at fractions of its length."""
-    lengths = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(polyline, axis=0), axis=1))])
-    s = lengths / max(float(lengths[-1]), 1e-9)
-    return np.stack([np.interp(fraction, s, values[:, j]) for j in range(values.shape[1])], axis=1)
 
 
 def _quantile(values: list[float], q: float) -> float:

@@ -28,7 +28,7 @@ kept, and ranked by the indicators less the costs.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from unfold_towel.geometry import (
@@ -176,7 +176,7 @@ def enumerate_configurations(
         to_towel, size = _diagonal_map(problem, alpha, upper_side)
         start = Placement(diagonal, to_towel, "diagonal", None)
         problem.expanded[0] = 0
-        _search(problem, size, upper_side, alpha, {diagonal: start}, 0.0, 0.0, kept)
+        _search(problem, _Partial(upper_side, alpha, size, {diagonal: start}), kept)
         complete &= problem.expanded[0] <= MAX_EXPANDED
     kept.sort(key=lambda c: -c.score)
     return kept, complete
@@ -234,58 +234,57 @@ def _diagonal_map(
     return to_towel, (float(corners[:, 0].max()), float(corners[:, 1].max()))
 
 
-def _search(
-    problem: _Problem,
-    size: tuple[float, float],
-    upper_side: str,
-    alpha: float,
-    placed: dict[int, Placement],
-    cost: float,
-    votes: float,
-    kept: list[Configuration],
-) -> None:
+@dataclass(frozen=True)
+class _Partial:
+    """A configuration under construction: one reading of the diagonal layer, the layers
+    placed so far, the towel's size they imply, and what they have cost and won."""
+
+    upper_side: str
+    alpha: float
+    size: tuple[float, float]
+    placed: dict[int, Placement]
+    cost: float = 0.0
+    votes: float = 0.0
+
+
+def _search(problem: _Problem, partial: _Partial, kept: list[Configuration]) -> None:
     problem.expanded[0] += 1
     if problem.expanded[0] > MAX_EXPANDED and kept:
         return  # many layers the rules leave open: the best found so far stand
+    placed = partial.placed
     remaining = [i for i in problem.order if i not in placed]
     if not remaining:
-        _finish(problem, size, upper_side, alpha, placed, cost, votes, kept)
+        _finish(problem, partial, kept)
         return
-    # Bound: every open choice could still win its vote, the final indicators both theirs.
-    best_possible = votes + len(remaining) + FINAL_VOTES - COST_WEIGHT * cost
+    # Bound: every open choice could still win its vote, the final indicators theirs.
+    best_possible = partial.votes + len(remaining) + FINAL_VOTES - COST_WEIGHT * partial.cost
     if kept:
         floor = kept[-1].score if len(kept) >= KEEP else kept[0].score - KEEP_WITHIN
         if best_possible <= floor + TIE:
             return
     layer = remaining[0]
     options = _options(problem, layer, placed)
+    costed = [(option, *_costs(problem, partial.size, option, placed)) for option in options]
+    limit = PRUNE_OUTSIDE if problem.corner_at_lowest else PRUNE_GROWTH
+    # Convexity: the towel is a rectangle. When every option breaks it, the first stays,
+    # penalised by its cost.
+    allowed = [c for c in costed if c[1] <= PRUNE_OUTSIDE and c[3] <= limit] or costed[:1]
     scored = []
-    for option in options:
-        outside, overlap, growth, grown = _costs(problem, size, option, placed)
-        too_far = growth > (PRUNE_OUTSIDE if problem.corner_at_lowest else PRUNE_GROWTH)
-        if (outside > PRUNE_OUTSIDE or too_far) and len(options) > 1:
-            continue  # convexity: the towel is a rectangle
-        vote = _neighbour_vote(problem, size, option, placed) if option.how in CHOICES else 0.0
+    for option, outside, overlap, growth, grown in allowed:
+        vote = _neighbour_vote(problem, option, placed) if option.how in CHOICES else 0.0
         scored.append((outside + overlap + _growth_weight(problem) * growth, vote, grown, option))
-    if not scored:  # every option breaks convexity: keep the least bad, penalised
-        outside, overlap, growth, grown = _costs(problem, size, options[0], placed)
-        scored.append(
-            (outside + overlap + _growth_weight(problem) * growth, 0.0, grown, options[0])
-        )
     scored.sort(key=lambda s: COST_WEIGHT * s[0] - s[1])
     if scored[0][3].how in CHOICES:
         del scored[SIDES_PER_LAYER:]  # the paper's two: left or right of what is placed
     for extra, vote, grown, option in scored:
-        _search(
-            problem,
-            grown,
-            upper_side,
-            alpha,
-            {**placed, layer: option},
-            cost + extra,
-            votes + vote,
-            kept,
+        child = replace(
+            partial,
+            size=grown,
+            placed={**placed, layer: option},
+            cost=partial.cost + extra,
+            votes=partial.votes + vote,
         )
+        _search(problem, child, kept)
 
 
 def _growth_weight(problem: _Problem) -> float:
@@ -457,9 +456,7 @@ def _ccw(polygon: FloatArray) -> FloatArray:
     return polygon if polygon_area(polygon) >= 0.0 else polygon[::-1]
 
 
-def _neighbour_vote(
-    problem: _Problem, size: tuple[float, float], option: Placement, placed: dict[int, Placement]
-) -> float:
+def _neighbour_vote(problem: _Problem, option: Placement, placed: dict[int, Placement]) -> float:
     """The neighbourhood indicator: a layer lies, unfolded, against the hanging-view
     neighbour whose edge is nearest its own in length. Silent in the paper's Fig. 7
     exceptions: when that neighbour is the diagonal layer, or a layer folded from it that
@@ -524,22 +521,14 @@ def _link_length(problem: _Problem, link: int) -> float:
     return float(np.linalg.norm(ends[1] - ends[0]))
 
 
-def _finish(
-    problem: _Problem,
-    size: tuple[float, float],
-    upper_side: str,
-    alpha: float,
-    placed: dict[int, Placement],
-    cost: float,
-    votes: float,
-    kept: list[Configuration],
-) -> None:
-    placements = tuple(placed[i] for i in range(len(problem.layers)))
+def _finish(problem: _Problem, partial: _Partial, kept: list[Configuration]) -> None:
+    size, upper_side, cost = partial.size, partial.upper_side, partial.cost
+    placements = tuple(partial.placed[i] for i in range(len(problem.layers)))
     labels = _link_labels(problem, size, placements)
     indicators = {
-        "neighbourhood": votes,
+        "neighbourhood": partial.votes,
         "inclination": _inclination_vote(problem, labels),
-        "omega": _omega_vote(problem, alpha, upper_side),
+        "omega": _omega_vote(partial.alpha, upper_side),
         "shorter_upper": _shorter_upper_vote(problem, size),
     }
     score = sum(indicators.values()) - COST_WEIGHT * cost
@@ -626,7 +615,7 @@ def _shorter_upper_vote(problem: _Problem, size: tuple[float, float]) -> float:
     return float(np.clip((height - width) / (SIZE_SCALE * problem.diagonal_m), -1.0, 1.0))
 
 
-def _omega_vote(problem: _Problem, alpha: float, upper_side: str) -> float:
+def _omega_vote(alpha: float, upper_side: str) -> float:
     """The angle test: at the lowest point the lower side is the edge further from the
     diagonal (smaller omega, its complement). alpha > 45 degrees puts it on the image's
     left, which makes the upper side at the grasp point the one on the right."""

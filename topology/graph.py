@@ -15,7 +15,7 @@ from functools import cached_property
 
 import numpy as np
 from unfold_towel.errors import TopologyError
-from unfold_towel.geometry import FloatArray
+from unfold_towel.geometry import FloatArray, project_onto_polyline
 from unfold_towel.perception.features import TowelFeatures
 
 JUNCTION_ON_EDGE_PX = 12.0
@@ -91,7 +91,8 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
                 raise TopologyError(
                     f"junction {k} names edge {e}, but there are only {len(edges)} edges"
                 )
-            position, distance = _position_on(edges[e].pixels, pixels[k])
+            along_edge, off_edge = project_onto_polyline(edges[e].pixels, pixels[k])
+            position, distance = float(along_edge[0]), float(off_edge[0])
             if distance > JUNCTION_ON_EDGE_PX:
                 raise TopologyError(
                     f"junction {k} at ({pixels[k, 0]:.0f}, {pixels[k, 1]:.0f}) names edge {e}, "
@@ -210,17 +211,3 @@ def _points_to_grasp(
         return False
     off = abs(float(up[0] * (grasp[1] - top[1]) - up[1] * (grasp[0] - top[0]))) / length
     return off <= TOWARDS_GRASP_PX
-
-
-def _position_on(polyline: FloatArray, point: FloatArray) -> tuple[float, float]:
-    """Arc length along ``polyline`` of the point nearest ``point``, and the distance to it."""
-    best_s, best_d, travelled = 0.0, np.inf, 0.0
-    for a, b in itertools.pairwise(polyline):
-        ab = b - a
-        length = float(np.hypot(ab[0], ab[1]))
-        t = 0.0 if length == 0.0 else float(np.clip((point - a) @ ab / length**2, 0.0, 1.0))
-        d = float(np.hypot(*(a + t * ab - point)))
-        if d < best_d:
-            best_s, best_d = travelled + t * length, d
-        travelled += length
-    return best_s, best_d

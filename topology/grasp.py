@@ -16,7 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import numpy.typing as npt
-from unfold_towel.geometry import FloatArray
+from unfold_towel.geometry import FloatArray, project_onto_polyline, values_along_polyline
 from unfold_towel.perception.features import EdgeKind
 from unfold_towel.topology.analysis import Analysis
 from unfold_towel.topology.configuration import FOLD, Configuration
@@ -149,7 +149,8 @@ def candidates(analysis: Analysis, configuration: Configuration) -> _Pool:
             analysis.plane_xy[link.lower] - analysis.plane_xy[link.upper]
         )
         towel = configuration.placements[layer].apply(plane)
-        points = _points_on_edge(edge.pixels, edge.points_camera_m, pixels)
+        along, _ = project_onto_polyline(edge.pixels, pixels)
+        points = values_along_polyline(edge.pixels, edge.points_camera_m, along)
         keep = (
             (pixels[:, 0] >= BORDER_PX)
             & (pixels[:, 0] <= width - 1 - BORDER_PX)
@@ -201,20 +202,6 @@ def _layer_normal(analysis: Analysis, layer: int) -> FloatArray:
     _, _, vt = np.linalg.svd(points - points.mean(axis=0))
     normal: FloatArray = vt[-1]
     return -normal if normal @ points.mean(axis=0) > 0.0 else normal
-
-
-def _points_on_edge(polyline: FloatArray, points: FloatArray, pixels: FloatArray) -> FloatArray:
-    """3D points of an edge at given pixels, on the nearest segment of its polyline."""
-    best = np.full(len(pixels), np.inf)
-    result = np.repeat(points[:1], len(pixels), axis=0)
-    for i in range(len(polyline) - 1):
-        a, ab = polyline[i], polyline[i + 1] - polyline[i]
-        t = np.clip((pixels - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
-        d = np.linalg.norm(a + t[:, None] * ab - pixels, axis=1)
-        closer = d < best
-        best[closer] = d[closer]
-        result[closer] = points[i] + t[closer, None] * (points[i + 1] - points[i])
-    return result
 
 
 def _pair(values: FloatArray | tuple[float, float]) -> tuple[float, float]:

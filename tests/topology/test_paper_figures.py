@@ -274,7 +274,8 @@ def test_fig7_otherwise_the_indicator_sets_a_layer_against_its_neighbour() -> No
     best = analysis.best
     assert best.indicators["neighbourhood"] == 1.0
     flap = next(p.layer for p in best.placements if p.how == "folding_axis")
-    assert any(p.parent == flap for p in best.placements if p.how == "folding_axis") is False
+    # X is set against the flap by the indicator, not folded off it: no axis joins them.
+    assert all(p.parent != flap for p in best.placements if p.how == "folding_axis")
 
 
 def fig8() -> tuple[Analysis, list[str]]:
