@@ -33,3 +33,7 @@ class CollisionError(PlanningError):
 
 class LimitError(PlanningError):
     """A configuration lies outside the joint limits of the cell."""
+
+
+class WorkspaceError(PlanningError):
+    """A trajectory would take a TCP out of the cell's workspace box."""

@@ -13,10 +13,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from unfold_towel.arms.collision import CollisionChecker
-from unfold_towel.arms.errors import CollisionError, PlanningError
+from unfold_towel.arms.errors import CollisionError, PlanningError, WorkspaceError
 from unfold_towel.arms.ik import GraspIK, GraspPose
 from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory, Segment, plan_segment
+from unfold_towel.arms.workspace import first_outside
 from unfold_towel.configs.cell import ArmName
 from unfold_towel.geometry import FloatArray, JointConfiguration
 
@@ -100,6 +101,37 @@ class GraspPlanner:
                 failures.append((failed.stage, failed.error))
         raise max(failures, key=lambda failure: failure[0])[1]
 
+    def plan_move(
+        self, arm: ArmName, q_goal_arm: FloatArray, q_start: JointConfiguration, label: str
+    ) -> ArmTrajectory:
+        """One collision-checked, jerk-limited move of ``arm`` to a joint configuration."""
+        chain = self.cell.arms[arm]
+        q_start = np.asarray(q_start, dtype=np.float64)
+        segment = plan_segment(chain, label, q_start[chain.q_indices], q_goal_arm)
+        trajectory = ArmTrajectory(arm, chain.joint_names, (segment,))
+        self._check_path(arm, q_start, trajectory)
+        return trajectory
+
+    def plan_to_pose(
+        self, arm: ArmName, target: GraspPose, q_start: JointConfiguration, label: str
+    ) -> ArmTrajectory:
+        """A move that puts ``arm``'s TCP on ``target``, on the IK branch nearest the start."""
+        q_start = np.asarray(q_start, dtype=np.float64)
+        chain = self.cell.arms[arm]
+        failure: PlanningError | None = None
+        for seed in self.ik.seeds(
+            arm, q_start, target, metres_per_joint_radian=_METRES_PER_JOINT_RADIAN
+        ):
+            try:
+                q_goal = self.ik.solve_from_seeds(arm, target, q_start, [seed])
+                return self.plan_move(arm, q_goal[chain.q_indices], q_start, label)
+            except PlanningError as error:
+                # A path that collides is a worse failure than a pose out of reach.
+                if failure is None or isinstance(error, CollisionError | WorkspaceError):
+                    failure = error
+        assert failure is not None
+        raise failure
+
     def _candidate(
         self,
         arm: ArmName,
@@ -138,14 +170,15 @@ class GraspPlanner:
         started = time.perf_counter()
         try:
             self._check_path(arm, q_start, trajectory)
-        except CollisionError as error:
+        except (CollisionError, WorkspaceError) as error:
             raise _CandidateFailedError(len(poses), error) from error
         finally:
             stage_ms["collision"] += (time.perf_counter() - started) * 1e3
         return GraspPlan(arm, tuple(waypoints), trajectory, dict(stage_ms))
 
     def _check_path(self, arm: ArmName, q_cell: FloatArray, trajectory: ArmTrajectory) -> None:
-        """Every segment's swept joint-space line, as the collision checker bounds it."""
+        """Every segment's swept joint-space line, as the collision checker bounds it, and
+        the TCP inside the workspace box, sampled as the safety layer will check it."""
         step_m = self.cell.config.planning.collision_step_m
         elapsed = 0.0
         for segment in trajectory.segments:
@@ -164,8 +197,16 @@ class GraspPlanner:
                     elapsed + _time_at_fraction(segment, fraction),
                 )
             elapsed += segment.duration_s
+        samples = trajectory.sample(WORKSPACE_RATE_HZ)
+        outside = first_outside(self.cell, arm, samples.position, self.cell.config.safety.workspace)
+        if outside is not None:
+            raise WorkspaceError(
+                f"{arm} trajectory leaves the workspace at t = {samples.time_s[outside[0]]:.2f} s "
+                f"(TCP at {np.round(outside[1], 3).tolist()} m)"
+            )
 
 
+WORKSPACE_RATE_HZ = 100.0
 _METRES_PER_JOINT_RADIAN = 0.03
 """How much a seed's joint distance from the start counts against its TCP distance."""
 

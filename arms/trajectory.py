@@ -55,6 +55,24 @@ class ArmTrajectory:
     def goal(self) -> FloatArray:
         return self.segments[-1].goal
 
+    def at_time(self, time_s: float) -> tuple[FloatArray, FloatArray]:
+        """Position and velocity ``time_s`` after the start (held at the goal afterwards)."""
+        for segment in self.segments:
+            if time_s <= segment.duration_s:
+                p, v, _ = segment.trajectory.at_time(max(time_s, 0.0))
+                return np.asarray(p), np.asarray(v)
+            time_s -= segment.duration_s
+        return self.goal.copy(), np.zeros_like(self.goal)
+
+    def split(self, count: int) -> tuple[ArmTrajectory, ArmTrajectory]:
+        """The first ``count`` segments and the rest, as two trajectories."""
+        if not 0 < count < len(self.segments):
+            raise ValueError(f"cannot split {len(self.segments)} segments after {count}")
+        return (
+            ArmTrajectory(self.arm, self.joint_names, self.segments[:count]),
+            ArmTrajectory(self.arm, self.joint_names, self.segments[count:]),
+        )
+
     def sample(self, rate_hz: float) -> SampledTrajectory:
         """Positions, velocities and accelerations at ``rate_hz``, ends included."""
         times, q, qd, qdd, labels = [], [], [], [], []

@@ -71,3 +71,9 @@ table:
   height_m: 0.3
   x_range_m: [0.5, 1.1]
   y_range_m: [-0.6, 0.6]
+
+safety:
+  workspace:
+    x_range_m: [-0.5, 1.6]
+    y_range_m: [-1.4, 1.4]
+    z_range_m: [0.35, 2.2]

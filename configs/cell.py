@@ -223,6 +223,69 @@ class PlanningConfig(_Strict):
     collision_step_m: PositiveFloat = 0.03
 
 
+class WorkspaceConfig(_Strict):
+    """The box in the base frame that every TCP must stay inside, on every trajectory."""
+
+    x_range_m: tuple[float, float]
+    y_range_m: tuple[float, float]
+    z_range_m: tuple[float, float]
+
+    @field_validator("x_range_m", "y_range_m", "z_range_m")
+    @classmethod
+    def _ordered(cls, value: tuple[float, float]) -> tuple[float, float]:
+        if value[0] >= value[1]:
+            raise ValueError(f"expected [min, max] with min < max, got {list(value)}")
+        return value
+
+
+class SafetyConfig(_Strict):
+    workspace: WorkspaceConfig
+    start_tolerance_rad: PositiveFloat = 1e-3
+    """How far a trajectory's first point may lie from the arm's measured position."""
+    limit_tolerance: Annotated[float, Field(ge=0.0, lt=0.5)] = 0.01
+    """Relative slack on velocity, acceleration and jerk limits for sampling error."""
+
+
+class TaskConfig(_Strict):
+    """How patient the unfolding task is with each state, and how often it retries."""
+
+    capture_timeout_s: PositiveFloat = 2.0
+    capture_retries: int = Field(default=2, ge=0)
+    motion_timeout_margin_s: PositiveFloat = 2.0
+    """A motion may take this much longer than planned before it counts as stuck."""
+    gripper_timeout_s: PositiveFloat = 2.0
+    settle_s: NonNegativeFloat = 2.5
+    """Wait after a grasp or a release before the next capture, for the cloth to come to rest."""
+    max_regrasps: int = Field(default=3, ge=0)
+    grasp_candidates: int = Field(default=6, gt=0)
+    corner_within_m: PositiveFloat = 0.04
+    """A grasp this close to a corner on the unfolded towel counts as the corner."""
+
+
+FaultKind = Literal["camera_timeout", "empty_frame", "grasp_miss", "slip", "arm_stop"]
+
+
+class FaultConfig(_Strict):
+    """A fault the simulation injects: the ``at``-th occurrence of its event (captures for
+    camera faults, gripper closes for ``grasp_miss``, trajectories for ``slip`` and
+    ``arm_stop``) of ``arm`` (any arm when absent) fails, ``count`` times in a row."""
+
+    kind: FaultKind
+    at: int = Field(default=1, gt=0)
+    count: int = Field(default=1, gt=0)
+    arm: ArmName | None = None
+
+
+class SimConfig(_Strict):
+    """The simulated world behind ``backend: sim``: the towel, how it arrives, faults."""
+
+    towel_spacing_m: PositiveFloat = 0.03
+    towel_size_m: tuple[PositiveFloat, PositiveFloat] | None = None
+    """Width and height; random (0.3 to 0.9 m sides) from the seed when absent."""
+    start: Literal["corner", "random_point"] = "corner"
+    faults: list[FaultConfig] = []
+
+
 class CellConfig(_Strict):
     name: str
     base_frame: str = "world"
@@ -233,6 +296,9 @@ class CellConfig(_Strict):
     hold: HoldConfig
     table: TableConfig
     planning: PlanningConfig = PlanningConfig()
+    safety: SafetyConfig
+    task: TaskConfig = TaskConfig()
+    sim: SimConfig = SimConfig()
 
     @model_validator(mode="after")
     def _references(self) -> CellConfig:

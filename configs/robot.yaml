@@ -93,3 +93,11 @@ planning:
   approach_distance_m: 0.12
   pregrasp_distance_m: 0.04
   retreat_distance_m: 0.10
+
+safety:
+  # Every TCP stays in this box on every trajectory: in front of the stand's
+  # back, between the camera and the stand, above the floor.
+  workspace:
+    x_range_m: [-0.3, 1.3]
+    y_range_m: [-1.0, 1.0]
+    z_range_m: [0.3, 2.0]

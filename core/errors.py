@@ -26,3 +26,13 @@ class PerceptionError(UnfoldTowelError):
 class TopologyError(UnfoldTowelError):
     """Features that cannot be read as a hanging towel: no layer closes, a junction names
     an edge it does not touch, or the grasp pixel is off the towel. The message says which."""
+
+
+class HardwareError(UnfoldTowelError):
+    """A device failed or refused: a camera that timed out, an arm that faulted, a gripper
+    that lost what it held. The task stops the cell and the command exits 3."""
+
+
+class SafetyError(UnfoldTowelError):
+    """A command the safety layer refused before any device saw it; the message names
+    the limit and by how much it is exceeded."""

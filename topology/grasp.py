@@ -31,6 +31,8 @@ NEAR_CORNER_FRACTION = 0.15
 next to the held one means neither is in view: a regrasp is proposed."""
 NEAR_CORNER_MIN_M = 0.05
 AGREE_M = 0.03
+OPPOSITE_CLEARANCE_M = 0.08
+"""Ranked targets keep this far in 3D from the lowest point, the opposite corner."""
 """Two configurations agree on a target when their targets lie this close in 3D."""
 
 
@@ -94,16 +96,7 @@ def plan_grasp(analysis: Analysis) -> tuple[GraspTarget | None, Regrasp | None]:
     target = None
     if chosen is not None:
         candidate, corner, distance = chosen
-        target = GraspTarget(
-            pixel=_pair(candidate.pixel),
-            point_camera_m=_triple(candidate.point),
-            approach=_triple(-_layer_normal(analysis, candidate.layer)),
-            towel_coords_m=_pair(candidate.towel),
-            corner=corner,
-            distance_to_corner_m=float(distance),
-            confidence=_confidence(analysis, candidate),
-            edge=candidate.edge,
-        )
+        target = _target(analysis, candidate, corner, distance)
         if distance <= near:
             return target, None
     lowest = analysis.layers[analysis.diagonal_layer].lower
@@ -175,13 +168,57 @@ def _best_candidate(
     pool = candidates(analysis, configuration)
     if not len(pool.towel):
         return None
+    corner, distance = _corner_distances(pool, configuration)
+    k = int(np.argmin(distance))
+    return pool[k], str(corner[k]), float(distance[k])
+
+
+def _corner_distances(
+    pool: _Pool, configuration: Configuration
+) -> tuple[npt.NDArray[np.str_], FloatArray]:
+    """Each candidate's nearer corner next to the held one, and its distance on the towel."""
     width, height = configuration.size_m
     to_upper = np.hypot(pool.towel[:, 0] - width, pool.towel[:, 1])
     to_left = np.hypot(pool.towel[:, 0], pool.towel[:, 1] - height)
-    k_upper, k_left = int(np.argmin(to_upper)), int(np.argmin(to_left))
-    if to_upper[k_upper] <= to_left[k_left]:
-        return pool[k_upper], "upper", float(to_upper[k_upper])
-    return pool[k_left], "left", float(to_left[k_left])
+    return np.where(to_upper <= to_left, "upper", "left"), np.minimum(to_upper, to_left)
+
+
+def ranked_targets(analysis: Analysis, count: int, apart_m: float = 0.04) -> list[GraspTarget]:
+    """Up to ``count`` targets under the winning configuration, nearest a corner first,
+    each ``apart_m`` in 3D from those before it: what the task falls back on when the
+    first is out of the free arm's reach or its grasp misses."""
+    best = analysis.best
+    pool = candidates(analysis, best)
+    if not len(pool.towel):
+        return []
+    corner, distance = _corner_distances(pool, best)
+    lowest = analysis.graph.points_camera_m[analysis.layers[analysis.diagonal_layer].lower]
+    chosen: list[GraspTarget] = []
+    for k in np.argsort(distance, kind="stable"):
+        candidate = pool[int(k)]
+        # The lowest point is the opposite corner (the paper's premise): a mapping that
+        # puts a neighbouring corner there contradicts it, so the point is not offered.
+        if np.linalg.norm(candidate.point - lowest) < OPPOSITE_CLEARANCE_M:
+            continue
+        if any(np.linalg.norm(candidate.point - t.point_camera_m) < apart_m for t in chosen):
+            continue
+        chosen.append(_target(analysis, candidate, str(corner[k]), float(distance[k])))
+        if len(chosen) == count:
+            break
+    return chosen
+
+
+def _target(analysis: Analysis, candidate: _Candidate, corner: str, distance: float) -> GraspTarget:
+    return GraspTarget(
+        pixel=_pair(candidate.pixel),
+        point_camera_m=_triple(candidate.point),
+        approach=_triple(-_layer_normal(analysis, candidate.layer)),
+        towel_coords_m=_pair(candidate.towel),
+        corner=corner,
+        distance_to_corner_m=distance,
+        confidence=_confidence(analysis, candidate),
+        edge=candidate.edge,
+    )
 
 
 def _confidence(analysis: Analysis, chosen: _Candidate) -> float:

@@ -28,6 +28,8 @@ class HangStyle(Enum):
     CLEAN = "clean"
     PINCHED_FOLD = "pinched_fold"
     FLAP_BEHIND = "flap_behind"
+    RANDOM_POINT = "random_point"
+    """Held at a point that is no corner: where a cell's task starts before it has one."""
 
     @classmethod
     def random(cls, rng: np.random.Generator) -> HangStyle:
@@ -94,6 +96,47 @@ def hang_towel(
         turn_rad=turn,
         sim_s=sim_s + settle.sim_s,
         wall_s=wall_s + settle.wall_s,
+        settled=settle.settled,
+    )
+
+
+def hang_from_point(
+    world: ClothWorld,
+    gripper: str,
+    tcp_in_base: HomogeneousMatrix,
+    camera_in_base: HomogeneousMatrix,
+    rng: np.random.Generator,
+) -> Hanging:
+    """Put the towel in ``gripper`` by a random point at least a fifth of each side in from
+    the outline, dropped from a flat sheet turned at random in its plane, and let it rest."""
+    towel = world.towel
+    point = np.array(
+        [rng.uniform(0.2, 0.8) * towel.width_m, rng.uniform(0.2, 0.8) * towel.height_m]
+    )
+    uv = world.grid_uv
+    tcp = tcp_in_base[:3, 3]
+    facing = _horizontal(camera_in_base[:3, 3] - tcp)
+    across = np.array([-facing[1], facing[0], 0.0])
+    angle = rng.uniform(0.0, 2.0 * np.pi)
+    c, s = np.cos(angle), np.sin(angle)
+    local = (uv - point) @ np.array([[c, -s], [s, c]]).T
+    # The sheet leans away from the camera above the gripper, so what falls, falls behind.
+    start = tcp + np.outer(local[:, 0], across) + np.outer(local[:, 1], [0.0, 0.0, 1.0])
+    start -= np.outer(np.maximum(local[:, 1], 0.0) * 0.3, facing)
+    world.set_gripper_pose(gripper, tcp_in_base)
+    world.set_vertices(start)
+    held = np.flatnonzero(np.linalg.norm(uv - point, axis=1) <= world.pinch_radius_m)
+    world.attach(gripper, held)
+    settle = world.settle(max_s=20.0)
+    turn = _turn_to_face(world, tcp, camera_in_base[:3, 3])
+    world.rotate_about_vertical(tcp, turn)
+    return Hanging(
+        held=Corner.U0_V0,
+        style=HangStyle.RANDOM_POINT,
+        extra_pinch_ab=(float(point[0]), float(point[1])),
+        turn_rad=turn,
+        sim_s=settle.sim_s,
+        wall_s=settle.wall_s,
         settled=settle.settled,
     )
 

@@ -1,0 +1,354 @@
+"""The sim backend: the hardware interface on the simulated world.
+
+Arms are kinematic: they follow their trajectories at 1 kHz, and every
+physics step (4 ms) moves each gripper's mocap body to the TCP that forward
+kinematics gives for the arm's joints, so the towel moves with the grippers.
+Grippers pinch the cloth between their fingers when they close and let it go
+when they open; the camera renders the towel and the grippers through the
+sensor model. Faults from the config's ``sim.faults`` are injected here, at
+the device, so the task meets them as it would on a cell.
+
+What the pipeline may read stops at the :class:`~unfold_towel.robots.interface`
+protocols; :meth:`SimWorld.judge` is ground truth, for benchmarks and tests.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from dataclasses import dataclass
+
+import numpy as np
+from unfold_towel.arms.model import CellModel
+from unfold_towel.arms.trajectory import ArmTrajectory
+from unfold_towel.configs.cell import ArmName, CellConfig, FaultConfig, FaultKind
+from unfold_towel.errors import HardwareError
+from unfold_towel.frame import DepthFrame
+from unfold_towel.geometry import JointConfiguration
+from unfold_towel.robots.interface import Arm, Cell, Gripper, JointState, MotionStatus
+from unfold_towel.robots.safety import GuardedArm
+from unfold_towel.robots.sim.cloth import TIMESTEP_S, ClothWorld
+from unfold_towel.robots.sim.depth_camera import capture, composite, render_ideal, room_view
+from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_from_point, hang_towel
+from unfold_towel.robots.sim.physics_source import moving_scene
+from unfold_towel.robots.sim.towel import TowelSpec
+
+ARM_RATE_HZ = 1000.0
+GRIPPER_S = 0.4
+"""How long the fingers take to open or close."""
+NEIGHBOUR_WITHIN_M = 0.05
+"""A gripper holds a corner when it pinches cloth this close to it on the towel."""
+SPREAD_FRACTION = 0.8
+"""Two held neighbouring corners count as spread when this far apart, as a fraction of
+the side between them."""
+
+
+@dataclass
+class SimMotion:
+    """A motion in simulated time: it ends when the world's clock passes its end."""
+
+    status: MotionStatus = MotionStatus.RUNNING
+    message: str = ""
+
+    def cancel(self) -> None:
+        if self.status is MotionStatus.RUNNING:
+            self.status = MotionStatus.CANCELLED
+            self.message = "cancelled"
+
+
+@dataclass(frozen=True)
+class Judgement:
+    """What really happened, from the simulation's ground truth."""
+
+    corners_held: dict[str, str | None]
+    """Per arm, the towel corner ("held", "neighbour_a", ...) its gripper pinches, if any."""
+    unfolded: bool
+    """Two neighbouring corners held, at least SPREAD_FRACTION of their side apart."""
+    on_floor: bool
+
+
+class _Faults:
+    def __init__(self, faults: list[FaultConfig]) -> None:
+        self._faults = faults
+        self._counts: Counter[tuple[FaultKind, ArmName | None]] = Counter()
+
+    def fires(self, kind: FaultKind, arm: ArmName | None = None) -> bool:
+        """Count one event of ``kind`` (for ``arm``) and say whether a fault strikes it."""
+        hit = False
+        for key in {(kind, None), (kind, arm)}:
+            self._counts[key] += 1
+        for fault in self._faults:
+            if fault.kind != kind or (fault.arm is not None and fault.arm != arm):
+                continue
+            n = self._counts[(kind, fault.arm)]
+            hit |= fault.at <= n < fault.at + fault.count
+        return hit
+
+
+class SimWorld:
+    """The towel, two kinematic arms with grippers, the camera, and one clock."""
+
+    def __init__(
+        self, config: CellConfig, cell: CellModel, q_start: JointConfiguration, seed: int
+    ) -> None:
+        self.config = config
+        self.cell = cell
+        self.rng = np.random.default_rng(seed)
+        sim = config.sim
+        if sim.towel_size_m is None:
+            towel = TowelSpec.random(self.rng, sim.towel_spacing_m)
+        else:
+            towel = TowelSpec(*sim.towel_size_m, spacing_m=sim.towel_spacing_m)
+        hold = config.hold
+        self.cloth = ClothWorld(
+            towel, list(config.arms), config.arms[hold.arm].gripper.pinch_radius_m
+        )
+        self.q = np.asarray(q_start, dtype=np.float64).copy()
+        self.qd = np.zeros_like(self.q)
+        self._motions: dict[ArmName, tuple[ArmTrajectory, float, SimMotion, bool, bool]] = {}
+        self._grippers: dict[ArmName, tuple[float, SimMotion, bool]] = {}
+        self._ticks = 0
+        self.faults = _Faults(sim.faults)
+        self._place_grippers()
+        hold_pose = cell.tcp_pose(self.q, hold.arm)
+        camera_in_base = config.camera.pose_in_base.matrix
+        if sim.start == "corner":
+            self.hanging: Hanging = hang_towel(
+                self.cloth,
+                hold.arm,
+                hold_pose,
+                camera_in_base,
+                self.rng,
+                HangStyle.random(self.rng),
+            )
+        else:
+            self.hanging = hang_from_point(
+                self.cloth, hold.arm, hold_pose, camera_in_base, self.rng
+            )
+        self._turn_wrist(hold.arm, self.hanging.turn_rad)
+        self._place_grippers()
+        self.towel_ab = towel.towel_coordinates(self.cloth.grid_uv, self.hanging.held)
+
+    def _turn_wrist(self, arm: ArmName, angle_rad: float) -> None:
+        """Turn the last joint so forward kinematics matches the towel's turn about the
+        vertical: the hang turned the gripper with the towel, as a wrist turn would."""
+        chain = self.cell.arms[arm]
+        goal = self.cloth.gripper_pose(arm)[:3, :3]
+        last = int(chain.q_indices[-1])
+        options: list[tuple[float, JointConfiguration]] = []
+        for sign in (1.0, -1.0):
+            q = self.q.copy()
+            q[last] += sign * angle_rad
+            options.append((float(np.linalg.norm(self.cell.tcp_pose(q, arm)[:3, :3] - goal)), q))
+        mismatch, q = min(options, key=lambda option: option[0])
+        if mismatch > 0.05 or not chain.within_limits(q[chain.q_indices]):
+            raise HardwareError(f"{arm} wrist cannot turn the towel by {angle_rad:.2f} rad")
+        self.q = q
+
+    # --- time ------------------------------------------------------------------
+
+    @property
+    def time_s(self) -> float:
+        return self._ticks / ARM_RATE_HZ
+
+    def advance(self, duration_s: float) -> None:
+        """Arms at 1 kHz; the cloth steps whenever a physics step of time has passed."""
+        per_step = round(TIMESTEP_S * ARM_RATE_HZ)
+        for _ in range(max(1, round(duration_s * ARM_RATE_HZ))):
+            self._ticks += 1
+            self._update_arms()
+            self._update_grippers()
+            if self._ticks % per_step == 0:
+                self._place_grippers()
+                self.cloth.step(TIMESTEP_S)
+
+    def _update_arms(self) -> None:
+        now = self.time_s
+        for arm, (trajectory, start, motion, stop_midway, slip) in list(self._motions.items()):
+            chain = self.cell.arms[arm]
+            elapsed = now - start
+            if motion.status is not MotionStatus.RUNNING:
+                self.qd[chain.q_indices] = 0.0
+                del self._motions[arm]
+                continue
+            if stop_midway and elapsed >= trajectory.duration_s / 2:
+                self.qd[chain.q_indices] = 0.0
+                motion.status = MotionStatus.FAULTED
+                motion.message = f"{arm} arm: protective stop midway through the trajectory"
+                del self._motions[arm]
+                continue
+            if slip and elapsed >= trajectory.duration_s / 2:
+                self.cloth.open(arm)
+                self._motions[arm] = (trajectory, start, motion, stop_midway, False)
+            q, qd = trajectory.at_time(elapsed)
+            self.q[chain.q_indices] = q
+            self.qd[chain.q_indices] = qd
+            if elapsed >= trajectory.duration_s:
+                self.qd[chain.q_indices] = 0.0
+                motion.status = MotionStatus.SUCCEEDED
+                del self._motions[arm]
+
+    def _update_grippers(self) -> None:
+        now = self.time_s
+        for arm, (end, motion, closing) in list(self._grippers.items()):
+            if now < end:
+                continue
+            if closing and motion.status is MotionStatus.RUNNING:
+                if self.faults.fires("grasp_miss", arm):
+                    pass  # the fingers close on air
+                else:
+                    self.cloth.close(arm)
+            if motion.status is MotionStatus.RUNNING:
+                motion.status = MotionStatus.SUCCEEDED
+            del self._grippers[arm]
+
+    def _place_grippers(self) -> None:
+        for arm in self.config.arms:
+            self.cloth.set_gripper_pose(arm, self.cell.tcp_pose(self.q, arm))
+
+    # --- devices -----------------------------------------------------------------
+
+    def joint_state(self, arm: ArmName) -> JointState:
+        chain = self.cell.arms[arm]
+        return JointState(
+            self.q[chain.q_indices].copy(), self.qd[chain.q_indices].copy(), self.time_s
+        )
+
+    def execute(self, arm: ArmName, trajectory: ArmTrajectory) -> SimMotion:
+        if arm in self._motions:
+            raise HardwareError(f"{arm} arm is already executing a trajectory")
+        motion = SimMotion()
+        stop = self.faults.fires("arm_stop", arm)
+        slip = self.faults.fires("slip", arm) and len(self.cloth.pinched(arm)) > 0
+        self._motions[arm] = (trajectory, self.time_s, motion, stop, slip)
+        return motion
+
+    def stop(self, arm: ArmName) -> None:
+        entry = self._motions.pop(arm, None)
+        if entry is not None:
+            entry[2].cancel()
+        self.qd[self.cell.arms[arm].q_indices] = 0.0
+
+    def gripper(self, arm: ArmName, closing: bool) -> SimMotion:
+        motion = SimMotion()
+        if not closing:
+            self.cloth.open(arm)
+        self._grippers[arm] = (self.time_s + GRIPPER_S, motion, closing)
+        return motion
+
+    def holding(self, arm: ArmName) -> bool:
+        return len(self.cloth.pinched(arm)) > 0
+
+    def capture(self, timeout_s: float) -> DepthFrame:
+        if self.faults.fires("camera_timeout"):
+            self.advance(timeout_s)
+            raise HardwareError(f"depth camera: no frame within {timeout_s:.1f} s")
+        camera = self.config.camera
+        camera_in_base = camera.pose_in_base.matrix
+        intrinsics = camera.camera_info.intrinsics
+        moving = render_ideal(
+            moving_scene(self.cloth, self.config, self.hanging.held), camera_in_base, intrinsics
+        )
+        frame = capture(composite(room_view(self.config), moving), camera, self.rng, self.time_s)
+        if self.faults.fires("empty_frame"):
+            frame = DepthFrame(
+                np.zeros_like(frame.depth_m),
+                frame.intrinsics,
+                frame.camera_in_base,
+                frame.frame_id,
+                frame.stamp_s,
+            )
+        self.advance(1.0 / 30.0)
+        return frame
+
+    # --- ground truth, for judging only ----------------------------------------
+
+    def judge(self) -> Judgement:
+        towel = self.cloth.towel
+        size = np.array([towel.width_m, towel.height_m])
+        corners_ab = np.array([[0.0, 0.0], [size[0], 0.0], [0.0, size[1]], size])
+        names = ("held", "neighbour_a", "neighbour_b", "opposite")
+        held: dict[str, str | None] = {}
+        for arm in self.config.arms:
+            pinched = self.cloth.pinched(arm)
+            held[arm] = None
+            if len(pinched):
+                distance = np.linalg.norm(
+                    self.towel_ab[pinched][:, None, :] - corners_ab[None], axis=2
+                ).min(axis=0)
+                k = int(np.argmin(distance))
+                held[arm] = names[k] if distance[k] <= NEIGHBOUR_WITHIN_M else None
+        unfolded = False
+        left, right = held.get("left"), held.get("right")
+        if left is not None and right is not None and left != right:
+            a, b = names.index(left), names.index(right)
+            if bin(a ^ b).count("1") == 1:  # corners sharing a side differ in one bit
+                side = size[0] if (a ^ b) == 1 else size[1]
+                apart = np.linalg.norm(
+                    self.cell.tcp_pose(self.q, "left")[:3, 3]
+                    - self.cell.tcp_pose(self.q, "right")[:3, 3]
+                )
+                unfolded = bool(apart >= SPREAD_FRACTION * side)
+        vertices = self.cloth.vertices()
+        on_floor = not any(self.holding(arm) for arm in self.config.arms) or bool(
+            vertices[:, 2].max() < 0.05
+        )
+        return Judgement(held, unfolded, on_floor)
+
+
+class SimArm:
+    def __init__(self, world: SimWorld, name: ArmName) -> None:
+        self.world = world
+        self.name: ArmName = name
+
+    def joint_state(self) -> JointState:
+        return self.world.joint_state(self.name)
+
+    def execute(self, trajectory: ArmTrajectory) -> SimMotion:
+        return self.world.execute(self.name, trajectory)
+
+    def stop(self) -> None:
+        self.world.stop(self.name)
+
+
+class SimGripper:
+    def __init__(self, world: SimWorld, name: ArmName) -> None:
+        self.world = world
+        self.name: ArmName = name
+
+    def open(self) -> SimMotion:
+        return self.world.gripper(self.name, closing=False)
+
+    def close(self) -> SimMotion:
+        return self.world.gripper(self.name, closing=True)
+
+    def holding(self) -> bool:
+        return self.world.holding(self.name)
+
+
+class SimCamera:
+    def __init__(self, world: SimWorld) -> None:
+        self.world = world
+
+    def capture(self, timeout_s: float) -> DepthFrame:
+        return self.world.capture(timeout_s)
+
+
+class SimClock:
+    def __init__(self, world: SimWorld) -> None:
+        self.world = world
+
+    def now(self) -> float:
+        return self.world.time_s
+
+    def sleep(self, duration_s: float) -> None:
+        self.world.advance(duration_s)
+
+
+def sim_cell(world: SimWorld) -> Cell:
+    """The world's devices behind the interface, each arm behind the safety layer."""
+    safety = world.config.safety
+    arms: dict[ArmName, Arm] = {
+        name: GuardedArm(SimArm(world, name), world.cell, safety) for name in ("left", "right")
+    }
+    grippers: dict[ArmName, Gripper] = {name: SimGripper(world, name) for name in ("left", "right")}
+    return Cell(arms, grippers, SimCamera(world), SimClock(world), backend="sim")

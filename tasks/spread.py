@@ -1,0 +1,128 @@
+"""Spreading the towel between two grippers, and judging from a frame that it is spread.
+
+The robot's own check, from what a real cell can see: both grippers hold, they
+are nearly a side's length apart, the towel's top runs straight from one
+gripper to the other (the edge between two held corners is taut), and no
+cloth hangs out beyond either gripper (as it would if one held a point inside
+an edge, or a fold). Simulation ground truth judges the same moment
+separately, in the benchmark.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from unfold_towel.arms.ik import GraspPose
+from unfold_towel.frame import DepthFrame
+from unfold_towel.geometry import FloatArray, HomogeneousMatrix, transform_points
+
+MIN_APART_FRACTION = 0.8
+TOP_BIN_M = 0.02
+TOP_WITHIN_M = 0.05
+TOP_STRAIGHT_FRACTION = 0.8
+OUTSIDE_M = 0.06
+OUTSIDE_FRACTION = 0.03
+GRIPPER_RADIUS_M = 0.07
+SLAB_M = 0.3
+"""Towel points lie within this distance of the grippers along the viewing axis."""
+
+
+@dataclass(frozen=True)
+class SpreadCheck:
+    spread: bool
+    reason: str
+    apart_m: float
+    top_straight_fraction: float
+    outside_fraction: float
+
+
+def lateral_axis(point: FloatArray, camera_xyz: FloatArray) -> FloatArray:
+    """The horizontal direction across the camera's view at ``point``."""
+    towards = np.asarray(camera_xyz, dtype=np.float64) - point
+    towards[2] = 0.0
+    towards /= np.linalg.norm(towards)
+    return np.array([-towards[1], towards[0], 0.0])
+
+
+def spread_poses(
+    holder_tcp: HomogeneousMatrix,
+    free_tcp: HomogeneousMatrix,
+    free_base: FloatArray,
+    camera_xyz: FloatArray,
+    distance_m: float,
+) -> list[GraspPose]:
+    """The free TCP level with the holder, ``distance_m`` across the view on the free arm's
+    side (``free_base``): keeping its orientation first (the cloth in its fingers is not
+    twisted), then pointing down, then pointing outwards, for an arm that cannot keep it."""
+    holder = holder_tcp[:3, 3]
+    lateral = lateral_axis(holder, camera_xyz)
+    side = 1.0 if (free_base - holder) @ lateral >= 0.0 else -1.0
+    position = holder + side * distance_m * lateral
+    towards = np.cross(np.array([0.0, 0.0, 1.0]), lateral)
+    return [
+        GraspPose(position, free_tcp[:3, 2], free_tcp[:3, 1]),
+        GraspPose(position, np.array([0.0, 0.0, -1.0]), towards),
+        GraspPose(position, side * lateral, towards),
+    ]
+
+
+def check_spread(
+    frame: DepthFrame,
+    holder_tcp: HomogeneousMatrix,
+    free_tcp: HomogeneousMatrix,
+    free_holding: bool,
+    side_estimate_m: float | None,
+) -> SpreadCheck:
+    a, b = holder_tcp[:3, 3], free_tcp[:3, 3]
+    apart = float(np.linalg.norm(b - a))
+    if not free_holding:
+        return SpreadCheck(False, "the free gripper lost the towel", apart, 0.0, 0.0)
+    if side_estimate_m is not None and apart < MIN_APART_FRACTION * side_estimate_m:
+        return SpreadCheck(
+            False,
+            f"grippers {apart:.2f} m apart, under {MIN_APART_FRACTION:.0%} of the "
+            f"{side_estimate_m:.2f} m side",
+            apart,
+            0.0,
+            0.0,
+        )
+    camera_xyz = frame.camera_in_base[:3, 3]
+    lateral = lateral_axis((a + b) / 2, camera_xyz)
+    towards = np.cross(np.array([0.0, 0.0, 1.0]), lateral)
+    valid = frame.depth_m > 0
+    points = transform_points(frame.camera_in_base, frame.points_camera_m()[valid])
+    s_a, s_b = sorted((float(a @ lateral), float(b @ lateral)))
+    s = points @ lateral
+    mid_depth = float(((a + b) / 2) @ towards)
+    keep = (
+        (np.abs(points @ towards - mid_depth) <= SLAB_M)
+        & (s >= s_a - 0.5)
+        & (s <= s_b + 0.5)
+        & (points[:, 2] > 0.05)
+        & (points[:, 2] <= max(a[2], b[2]) + 0.05)
+        & (np.linalg.norm(points - a, axis=1) > GRIPPER_RADIUS_M)
+        & (np.linalg.norm(points - b, axis=1) > GRIPPER_RADIUS_M)
+    )
+    towel = points[keep]
+    if len(towel) < 100:
+        return SpreadCheck(False, "no towel in view between the grippers", apart, 0.0, 0.0)
+    s = towel @ lateral
+    outside = float(np.mean((s < s_a - OUTSIDE_M) | (s > s_b + OUTSIDE_M)))
+    bins = np.arange(s_a + 0.1 * (s_b - s_a), s_b - 0.1 * (s_b - s_a), TOP_BIN_M)
+    straight = []
+    for lo in bins:
+        inside = (s >= lo) & (s < lo + TOP_BIN_M)
+        if not inside.any():
+            straight.append(False)
+            continue
+        t = (lo + TOP_BIN_M / 2 - float(a @ lateral)) / (float((b - a) @ lateral) or 1e-9)
+        line_z = a[2] + t * (b[2] - a[2])
+        straight.append(bool(abs(towel[inside, 2].max() - line_z) <= TOP_WITHIN_M))
+    fraction = float(np.mean(straight)) if straight else 0.0
+    spread = fraction >= TOP_STRAIGHT_FRACTION and outside <= OUTSIDE_FRACTION
+    reason = (
+        f"grippers {apart:.2f} m apart, top edge straight over {fraction:.0%}, "
+        f"{outside:.1%} of the cloth beyond the grippers"
+    )
+    return SpreadCheck(spread, reason, apart, fraction, outside)

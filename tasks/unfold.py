@@ -1,0 +1,557 @@
+"""The unfolding task: a state machine over the hardware interface.
+
+Each state's handler either returns the next state with a reason or returns
+nothing and is polled again after a short tick of the cell's clock, so no
+state ever blocks on a device; each state has a timeout, and running past it
+aborts. Every transition is checked against :data:`TRANSITIONS` and logged.
+
+Roles: the *holder* keeps the towel's corner from the moment one is held to
+the end; the *free* arm grasps. An abort leaves the safe state: both arms
+stopped, grippers as they are (holding what they hold), nothing more
+commanded.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from unfold_towel.arms.errors import PlanningError
+from unfold_towel.arms.grasp_plan import GraspPlan, GraspPlanner
+from unfold_towel.arms.ik import GraspPose
+from unfold_towel.arms.model import CellModel
+from unfold_towel.arms.trajectory import ArmTrajectory
+from unfold_towel.configs.cell import ArmName, CellConfig
+from unfold_towel.errors import HardwareError, PerceptionError, SafetyError, TopologyError
+from unfold_towel.frame import DepthFrame
+from unfold_towel.geometry import FloatArray, transform_points
+from unfold_towel.robots.interface import Cell, Motion, MotionStatus
+from unfold_towel.tasks.hold import tcp_in_camera
+from unfold_towel.tasks.infer import Inference, infer
+from unfold_towel.tasks.lowest import lowest_towel_point
+from unfold_towel.tasks.spread import SpreadCheck, check_spread, spread_poses
+from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
+from unfold_towel.topology.grasp import ranked_targets
+
+TICK_S = 0.02
+COMPUTE_TIMEOUT_S = 60.0
+EXIT_UNFOLDED, EXIT_NOT_UNFOLDED, EXIT_FAULT = 0, 1, 3
+
+
+@dataclass
+class Candidate:
+    """A point to grasp, in the base frame, and why it was chosen."""
+
+    point_in_base: FloatArray
+    corner_distance_m: float | None
+    """On the unfolded towel, to the nearest neighbouring corner (None: lowest point)."""
+    side_length_m: float | None
+    """The estimated side that ends at that corner."""
+    along_m: float | None
+    """How far from the held corner the point lies on the unfolded towel."""
+    source: str
+    handover: bool = False
+    """The lowest point: once held, the other gripper lets go (a new corner is held)."""
+
+
+@dataclass
+class StepRecord:
+    """What one unfolding step saw, decided and did: the report's material."""
+
+    index: int
+    phase: str
+    frame: DepthFrame | None = None
+    inference: Inference | None = None
+    candidates: list[Candidate] = field(default_factory=list)
+    plan: GraspPlan | None = None
+    spread: SpreadCheck | None = None
+    spread_frame: DepthFrame | None = None
+    taut_frame: DepthFrame | None = None
+    grasp_pixel: tuple[float, float] = (0.0, 0.0)
+    grasp_point: FloatArray | None = None
+    outcome: str = ""
+
+
+@dataclass
+class Outcome:
+    state: State
+    exit_code: int
+    reason: str
+    regrasps: int
+    steps: list[StepRecord]
+    transitions: list[Transition]
+    duration_s: float
+
+
+class UnfoldTask:
+    def __init__(
+        self,
+        config: CellConfig,
+        model: CellModel,
+        planner: GraspPlanner,
+        cell: Cell,
+        max_regrasps: int | None = None,
+        on_transition: Callable[[Transition], None] | None = None,
+    ) -> None:
+        self.config, self.model, self.planner, self.cell = config, model, planner, cell
+        self.task = config.task
+        self.max_regrasps = self.task.max_regrasps if max_regrasps is None else max_regrasps
+        self.on_transition = on_transition
+        self.holder: ArmName = config.hold.arm
+        self.free: ArmName = "right" if self.holder == "left" else "left"
+        self.phase = (
+            "acquire" if config.sim.start == "random_point" and cell.backend == "sim" else "unfold"
+        )
+        self.state = State.START
+        self.entered_s = cell.clock.now()
+        self.started_s = self.entered_s
+        self.transitions: list[Transition] = []
+        self.steps: list[StepRecord] = []
+        self.regrasps = 0
+        self.grasps = 0
+        self.capture_failures = 0
+        self.fault = False
+        self.reason = ""
+        self.home: dict[ArmName, FloatArray] = {
+            arm: cell.arms[arm].joint_state().position for arm in ("left", "right")
+        }
+        self._motion: Motion | None = None
+        self._deadline = 0.0
+        self._settle_until = 0.0
+        self._candidates: list[Candidate] = []
+        self._chosen: Candidate | None = None
+        self._retreat: ArmTrajectory | None = None
+        self._after_return = State.CAPTURE
+
+    # --- the loop ------------------------------------------------------------------
+
+    def run(self) -> Outcome:
+        handlers: dict[State, Callable[[], tuple[State, str] | None]] = {
+            State.START: self._start,
+            State.CAPTURE: self._capture,
+            State.INFER: self._infer,
+            State.PLAN: self._plan,
+            State.REACH: self._reach,
+            State.CLOSE: self._close,
+            State.RETREAT: self._retreat_state,
+            State.CHECK: self._check,
+            State.HANDOVER: self._handover,
+            State.TAUT: self._taut,
+            State.VIEW: self._view,
+            State.PRESENT: self._present,
+            State.SPREAD: self._spread,
+            State.VERIFY: self._verify,
+            State.RELEASE: self._release,
+            State.RETURN: self._return,
+        }
+        clock = self.cell.clock
+        while self.state not in TERMINAL:
+            try:
+                dropped = self._dropped()
+                result = dropped or handlers[self.state]()
+            except (HardwareError, SafetyError) as error:
+                self.fault = True
+                result = (State.ABORTED, str(error))
+            if result is not None:
+                self._go(*result)
+                continue
+            if clock.now() - self.entered_s > self._timeout():
+                self.fault = True
+                self._go(
+                    State.ABORTED, f"{self.state.value} timed out after {self._timeout():.1f} s"
+                )
+                continue
+            clock.sleep(TICK_S)
+        if self.state is State.ABORTED:
+            self.cell.stop()
+        code = {State.DONE: EXIT_UNFOLDED, State.NOT_UNFOLDED: EXIT_NOT_UNFOLDED}.get(
+            self.state, EXIT_FAULT if self.fault else EXIT_NOT_UNFOLDED
+        )
+        return Outcome(
+            self.state,
+            code,
+            self.reason,
+            self.regrasps,
+            self.steps,
+            self.transitions,
+            clock.now() - self.started_s,
+        )
+
+    def _go(self, target: State, reason: str) -> None:
+        if target not in TRANSITIONS[self.state]:
+            raise AssertionError(f"no transition {self.state.value} -> {target.value}")
+        transition = Transition(self.cell.clock.now(), self.state, target, reason, len(self.steps))
+        self.transitions.append(transition)
+        if self.on_transition is not None:
+            self.on_transition(transition)
+        if target in TERMINAL:
+            self.reason = reason
+            if self.steps and not self.steps[-1].outcome:
+                self.steps[-1].outcome = f"{target.value}: {reason}"
+        self.state = target
+        self.entered_s = self.cell.clock.now()
+
+    def _timeout(self) -> float:
+        task = self.task
+        if self.state in (
+            State.REACH,
+            State.RETREAT,
+            State.SPREAD,
+            State.TAUT,
+            State.RETURN,
+            State.PRESENT,
+        ):
+            return self._deadline + task.motion_timeout_margin_s + task.settle_s
+        if self.state in (State.CLOSE, State.RELEASE, State.HANDOVER):
+            return task.gripper_timeout_s + task.settle_s
+        if self.state in (State.CAPTURE, State.VERIFY, State.VIEW):
+            return task.capture_timeout_s * (task.capture_retries + 2) + task.settle_s
+        return COMPUTE_TIMEOUT_S
+
+    def _dropped(self) -> tuple[State, str] | None:
+        if self.state in (State.START, State.HANDOVER):
+            return None
+        if not self.cell.grippers[self.holder].holding():
+            self.fault = True
+            return State.ABORTED, f"towel dropped: the {self.holder} gripper holds nothing"
+        return None
+
+    def _wait(self, done: State, what: str) -> tuple[State, str] | None:
+        """Poll the running motion: on to ``done`` when it succeeds, abort when it fails."""
+        assert self._motion is not None
+        status = self._motion.status
+        if status is MotionStatus.RUNNING:
+            return None
+        if status is MotionStatus.SUCCEEDED:
+            return done, f"{what} done"
+        self.fault = True
+        return State.ABORTED, f"{what} {status.value}: {self._motion.message}"
+
+    def _q_cell(self) -> FloatArray:
+        q = self.model.home()
+        for arm in ("left", "right"):
+            q = self.model.with_arm(q, arm, self.cell.arms[arm].joint_state().position)
+        return q
+
+    # --- states --------------------------------------------------------------------
+
+    def _start(self) -> tuple[State, str] | None:
+        if not self.cell.grippers[self.holder].holding():
+            self.fault = True
+            return State.ABORTED, f"no towel: the {self.holder} gripper holds nothing at start"
+        return State.CAPTURE, f"{self.holder} gripper holds the towel; {self.phase} phase"
+
+    def _capture(self) -> tuple[State, str] | None:
+        if self.cell.clock.now() < self._settle_until:
+            return None
+        try:
+            frame = self.cell.camera.capture(self.task.capture_timeout_s)
+        except HardwareError as error:
+            return self._capture_failed(str(error))
+        self.steps.append(StepRecord(len(self.steps) + 1, self.phase, frame=frame))
+        return State.INFER, f"frame at t = {frame.stamp_s:.2f} s"
+
+    def _capture_failed(self, why: str, retry: State = State.CAPTURE) -> tuple[State, str]:
+        self.capture_failures += 1
+        if self.capture_failures > self.task.capture_retries:
+            self.fault = True
+            return State.ABORTED, f"{why}; gave up after {self.capture_failures} tries"
+        return retry, f"{why}; retrying the capture"
+
+    def _infer(self) -> tuple[State, str] | None:
+        step = self.steps[-1]
+        assert step.frame is not None
+        frame = step.frame
+        holder_tcp = self.model.tcp_pose(self._q_cell(), self.holder)
+        pixel, point = tcp_in_camera(holder_tcp, frame.camera_in_base, frame.intrinsics)
+        grasp_pixel = (float(pixel[0]), float(pixel[1]))
+        step.grasp_pixel, step.grasp_point = grasp_pixel, point
+        try:
+            if self.phase == "acquire":
+                self._candidates = [self._lowest(step)]
+            else:
+                step.inference = infer(frame, grasp_pixel, point)
+                self._candidates = self._unfold_candidates(step.inference, frame)
+        except (PerceptionError, TopologyError) as error:
+            step.outcome = str(error)
+            return self._capture_failed(str(error))
+        self.capture_failures = 0
+        step.candidates = list(self._candidates)
+        if not self._candidates:
+            return self._capture_failed("no pinchable point in view")
+        return State.PLAN, f"{len(self._candidates)} grasp candidates"
+
+    def _lowest(self, step: StepRecord) -> Candidate:
+        assert step.frame is not None
+        assert step.grasp_point is not None
+        frame = step.frame
+        lowest = lowest_towel_point(frame, step.grasp_pixel, step.grasp_point)
+        point = transform_points(frame.camera_in_base, lowest)[0]
+        return Candidate(point, None, None, None, "lowest point", handover=True)
+
+    def _unfold_candidates(self, inference: Inference, frame: DepthFrame) -> list[Candidate]:
+        result = inference.result
+        width, height = result.analysis.best.size_m
+        targets = ranked_targets(result.analysis, self.task.grasp_candidates)
+        return [
+            Candidate(
+                transform_points(frame.camera_in_base, np.array(t.point_camera_m))[0],
+                t.distance_to_corner_m,
+                width if t.corner == "upper" else height,
+                float(np.hypot(*t.towel_coords_m)),
+                f"topology: {t.corner} corner",
+            )
+            for t in targets
+        ]
+
+    def _plan(self) -> tuple[State, str] | None:
+        step = self.steps[-1]
+        if self.phase == "unfold" and self.grasps > self.max_regrasps:
+            step.outcome = "regrasps used up"
+            return State.NOT_UNFOLDED, f"not unfolded within {self.max_regrasps} regrasps"
+        q = self._q_cell()
+        errors: list[str] = []
+        while self._candidates:
+            candidate = self._candidates.pop(0)
+            for approach in self._approaches(candidate.point_in_base):
+                try:
+                    plan = self.planner.plan(
+                        self.free, GraspPose(candidate.point_in_base, approach), q
+                    )
+                except PlanningError as error:
+                    errors.append(str(error))
+                    continue
+                step.plan, self._chosen = plan, candidate
+                if self.phase == "unfold":
+                    # Every grasp after the first one made while a corner is held is a regrasp.
+                    self.grasps += 1
+                    self.regrasps = max(self.grasps - 1, 0)
+                to_grasp, self._retreat = plan.trajectory.split(3)
+                self._motion = self.cell.arms[self.free].execute(to_grasp)
+                self._deadline = to_grasp.duration_s
+                return State.REACH, (
+                    f"{self.free} arm to {candidate.source} at "
+                    f"{np.round(candidate.point_in_base, 3).tolist()} m, "
+                    f"{to_grasp.duration_s:.1f} s"
+                )
+        last = errors[-1] if errors else "no candidate"
+        tried_lowest = step.candidates and step.candidates[-1].handover
+        if self.phase == "unfold" and not tried_lowest and self.regrasps < self.max_regrasps:
+            # Nothing near a corner is reachable: hang the towel from its opposite corner
+            # instead, so that what is hidden at the present grasp point hangs open.
+            try:
+                lowest = self._lowest(step)
+            except PerceptionError as error:
+                step.outcome = "no reachable grasp"
+                return State.NOT_UNFOLDED, f"no reachable grasp, and no lowest point: {error}"
+            step.candidates.append(lowest)
+            self._candidates = [lowest]
+            return None
+        step.outcome = "no reachable grasp"
+        return State.NOT_UNFOLDED, f"no reachable grasp among the candidates (last: {last})"
+
+    def _approaches(self, point: FloatArray) -> list[FloatArray]:
+        """Approach directions to try, from behind the towel towards the camera first."""
+        camera = np.asarray(self.config.camera.pose_in_base.xyz)
+        towards = camera - point
+        towards[2] = 0.0
+        towards /= np.linalg.norm(towards)
+        lateral = np.array([-towards[1], towards[0], 0.0])
+        down = np.array([0.0, 0.0, -1.0])
+        raw = [towards, towards + 0.6 * lateral, towards - 0.6 * lateral, towards + 0.6 * down]
+        raw += [lateral, -lateral, down]
+        return [r / np.linalg.norm(r) for r in raw]
+
+    def _reach(self) -> tuple[State, str] | None:
+        result = self._wait(State.CLOSE, "reach")
+        if result is not None and result[0] is State.CLOSE:
+            self._motion = self.cell.grippers[self.free].close()
+        return result
+
+    def _close(self) -> tuple[State, str] | None:
+        assert self._motion is not None
+        result = self._wait(State.RETREAT, "close")
+        if result is not None and result[0] is State.RETREAT:
+            assert self._retreat is not None
+            self._motion = self.cell.arms[self.free].execute(self._retreat)
+            self._deadline = self._retreat.duration_s
+        return result
+
+    def _retreat_state(self) -> tuple[State, str] | None:
+        assert self._motion is not None
+        return self._wait(State.CHECK, "retreat")
+
+    def _check(self) -> tuple[State, str] | None:
+        step = self.steps[-1]
+        chosen = self._chosen
+        assert chosen is not None
+        if not self.cell.grippers[self.free].holding():
+            step.outcome = "grasp missed"
+            self._after_return = State.PLAN if self._candidates else State.CAPTURE
+            self._start_release()
+            return State.RELEASE, f"the {self.free} gripper closed on nothing: grasp missed"
+        if chosen.handover:
+            step.outcome = "took the lowest point"
+            self._motion = self.cell.grippers[self.holder].open()
+            return State.HANDOVER, f"{self.free} holds the lowest point; {self.holder} lets go"
+        assert chosen.corner_distance_m is not None
+        assert chosen.side_length_m is not None
+        if chosen.corner_distance_m <= self.task.corner_within_m:
+            return self._start_spread(State.SPREAD, (1.0, 0.9, 0.8), chosen.side_length_m)
+        step.outcome = f"grasped a point {chosen.corner_distance_m * 100:.0f} cm from the corner"
+        assert chosen.along_m is not None
+        return self._start_spread(State.TAUT, (0.95, 0.85), chosen.along_m)
+
+    def _start_spread(
+        self, state: State, fractions: tuple[float, ...], length_m: float
+    ) -> tuple[State, str]:
+        """Draw the free gripper level with the holder, ``length_m`` away across the view,
+        or the largest fraction of it the arm can reach."""
+        q = self._q_cell()
+        holder_tcp = self.model.tcp_pose(q, self.holder)
+        free_tcp = self.model.tcp_pose(q, self.free)
+        free_base = self.model.frame_pose(q, self.config.arms[self.free].base_link)[:3, 3]
+        camera = np.asarray(self.config.camera.pose_in_base.xyz)
+        errors: list[str] = []
+        for fraction in fractions:
+            distance = fraction * length_m
+            for target in spread_poses(holder_tcp, free_tcp, free_base, camera, distance):
+                try:
+                    trajectory = self.planner.plan_to_pose(self.free, target, q, state.value)
+                except PlanningError as error:
+                    errors.append(str(error))
+                    continue
+                self._motion = self.cell.arms[self.free].execute(trajectory)
+                self._deadline = trajectory.duration_s
+                what = "believed corner; spreading" if state is State.SPREAD else "drawing taut"
+                return state, f"{what} to {distance:.2f} m"
+        self._after_return = State.CAPTURE
+        self._start_release()
+        return State.RELEASE, f"cannot {state.value}: {errors[-1]}; release and regrasp"
+
+    def _taut(self) -> tuple[State, str] | None:
+        assert self._motion is not None
+        result = self._wait(State.VIEW, "taut")
+        if result is not None and result[0] is State.VIEW:
+            self._settle_until = self.cell.clock.now() + self.task.settle_s
+        return result
+
+    def _view(self) -> tuple[State, str] | None:
+        """A frame of the side drawn taut, the rest hanging free, for the report; then the
+        free gripper lets go from there, so the towel falls into a new hang."""
+        if self.cell.clock.now() < self._settle_until:
+            return None
+        try:
+            frame = self.cell.camera.capture(self.task.capture_timeout_s)
+        except HardwareError as error:
+            return self._capture_failed(str(error), State.VIEW)
+        self.steps[-1].taut_frame = frame
+        self._after_return = State.CAPTURE
+        self._start_release()
+        return State.RELEASE, "side drawn taut and seen; release and regrasp"
+
+    def _present(self) -> tuple[State, str] | None:
+        assert self._motion is not None
+        if self._settle_until < 0:
+            result = self._wait(State.CAPTURE, "present")
+            if result is None or result[0] is State.ABORTED:
+                return result
+            self._settle_until = self.cell.clock.now() + self.task.settle_s
+        if self.cell.clock.now() < self._settle_until:
+            return None
+        return State.CAPTURE, f"{self.holder} presents the towel at the hold pose"
+
+    def _handover(self) -> tuple[State, str] | None:
+        assert self._motion is not None
+        result = self._wait(State.RETURN, "handover")
+        if result is None:
+            return None
+        if result[0] is State.RETURN:
+            self.holder, self.free = self.free, self.holder
+            self.phase = "unfold"
+            self._after_return = State.PRESENT
+            self._start_return()
+            return State.RETURN, f"{self.holder} holds a corner; {self.free} arm goes home"
+        return result
+
+    def _spread(self) -> tuple[State, str] | None:
+        assert self._motion is not None
+        result = self._wait(State.VERIFY, "spread")
+        if result is not None and result[0] is State.VERIFY:
+            self._settle_until = self.cell.clock.now() + self.task.settle_s
+        return result
+
+    def _verify(self) -> tuple[State, str] | None:
+        if self.cell.clock.now() < self._settle_until:
+            return None
+        try:
+            frame = self.cell.camera.capture(self.task.capture_timeout_s)
+        except HardwareError as error:
+            return self._capture_failed(str(error), State.VERIFY)
+        q = self._q_cell()
+        check = check_spread(
+            frame,
+            self.model.tcp_pose(q, self.holder),
+            self.model.tcp_pose(q, self.free),
+            self.cell.grippers[self.free].holding(),
+            self._chosen.side_length_m if self._chosen else None,
+        )
+        step = self.steps[-1]
+        step.spread, step.spread_frame = check, frame
+        if check.spread:
+            step.outcome = "unfolded"
+            return State.DONE, f"hangs from two neighbouring corners: {check.reason}"
+        step.outcome = f"not spread: {check.reason}"
+        self._after_return = State.CAPTURE
+        self._start_release()
+        return State.RELEASE, f"{step.outcome}; release and regrasp"
+
+    def _start_release(self) -> None:
+        self._motion = self.cell.grippers[self.free].open()
+
+    def _release(self) -> tuple[State, str] | None:
+        assert self._motion is not None
+        result = self._wait(State.RETURN, "release")
+        if result is not None and result[0] is State.RETURN:
+            self._start_return()
+        return result
+
+    def _start_return(self) -> None:
+        q = self._q_cell()
+        trajectory = self.planner.plan_move(self.free, self.home[self.free], q, "to home")
+        self._motion = self.cell.arms[self.free].execute(trajectory)
+        self._deadline = trajectory.duration_s
+        self._settle_until = -1.0
+
+    def _return(self) -> tuple[State, str] | None:
+        assert self._motion is not None
+        if self._settle_until < 0:
+            result = self._wait(self._after_return, "return")
+            if result is None or result[0] is State.ABORTED:
+                return result
+            self._settle_until = self.cell.clock.now() + self.task.settle_s
+        if self.cell.clock.now() < self._settle_until:
+            return None
+        if self._after_return is State.PRESENT:
+            hold = GraspPose.from_tcp_pose(self.config.hold.tcp_in_base.matrix)
+            trajectory = self.planner.plan_to_pose(self.holder, hold, self._q_cell(), "present")
+            self._motion = self.cell.arms[self.holder].execute(trajectory)
+            self._deadline = trajectory.duration_s
+            self._settle_until = -1.0
+            return State.PRESENT, f"{self.free} arm home; {self.holder} lifts the towel"
+        return self._after_return, "free arm home, cloth settled"
+
+
+def summary(outcome: Outcome, seed: int | None) -> dict[str, Any]:
+    return {
+        "result": outcome.state.value,
+        "exit_code": outcome.exit_code,
+        "reason": outcome.reason,
+        "seed": seed,
+        "regrasps": outcome.regrasps,
+        "steps": len(outcome.steps),
+        "duration_s": round(outcome.duration_s, 3),
+        "transitions": [t.to_dict() for t in outcome.transitions],
+    }
