@@ -266,9 +266,11 @@ FaultKind = Literal["camera_timeout", "empty_frame", "grasp_miss", "slip", "arm_
 
 
 class FaultConfig(_Strict):
-    """A fault the simulation injects: the ``at``-th occurrence of its event (captures for
-    camera faults, gripper closes for ``grasp_miss``, trajectories for ``slip`` and
-    ``arm_stop``) of ``arm`` (any arm when absent) fails, ``count`` times in a row."""
+    """A fault the simulation injects: the ``at``-th occurrence of its event fails, ``count``
+    times in a row. Events: captures for camera faults; closes of ``arm``'s gripper (any
+    when absent) for ``grasp_miss``; ``arm``'s trajectories for ``arm_stop``; any arm's
+    trajectories for ``slip``, halfway through which ``arm``'s gripper (the holding one
+    when absent) lets the towel go."""
 
     kind: FaultKind
     at: int = Field(default=1, gt=0)
@@ -283,6 +285,9 @@ class SimConfig(_Strict):
     towel_size_m: tuple[PositiveFloat, PositiveFloat] | None = None
     """Width and height; random (0.3 to 0.9 m sides) from the seed when absent."""
     start: Literal["corner", "random_point"] = "corner"
+    style: Literal["random", "clean", "pinched_fold", "flap_behind"] = "random"
+    """How a corner start hangs: with cloth pinched in beside the corner or a flap
+    tucked behind, or clean; random from the seed by default."""
     faults: list[FaultConfig] = []
 
 

@@ -95,6 +95,8 @@ def _within(
     high: np.ndarray,
     chain: ArmChain,
 ) -> None:
+    if values.size == 0:
+        return  # a trajectory of one sample has no jerk to check
     excess = np.maximum(values - high, low - values)
     worst = np.unravel_index(int(np.argmax(excess)), excess.shape)
     if excess[worst] > 1e-9:

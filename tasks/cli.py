@@ -2,7 +2,8 @@
 
 It only parses, wires rooms together and turns the project's errors into
 one-line messages with the exit codes a cell operator can script against:
-0 success, 2 bad config or usage, 3 hardware fault.
+0 success (unfolded), 1 not unfolded (or a command failed), 2 bad config or
+usage, 3 hardware fault.
 """
 
 from __future__ import annotations
@@ -15,13 +16,14 @@ from importlib import resources
 from pathlib import Path
 
 import numpy as np
-from unfold_towel.errors import ConfigError, UnfoldTowelError
+from unfold_towel.errors import ConfigError, HardwareError, UnfoldTowelError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray
 
 EXIT_OK = 0
 EXIT_USAGE = 2
 EXIT_FAILED = 1
+EXIT_HARDWARE = 3
 
 
 def default_config() -> Path:
@@ -45,14 +47,27 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="load and validate the cell, print a summary, move nothing",
     )
+    parser.add_argument("--seed", type=int, default=0, help="seed of the simulated scenario")
+    parser.add_argument(
+        "--max-regrasps",
+        type=int,
+        default=None,
+        help="regrasps allowed once a corner is held (default: the config's task.max_regrasps)",
+    )
+    parser.add_argument(
+        "--report", type=Path, default=None, help="folder to write the run's report into (new)"
+    )
     commands = parser.add_subparsers(dest="command")
     bench = commands.add_parser("bench", help="run a benchmark and print its numbers")
-    bench.add_argument("suite", choices=["arms", "sim", "perception", "topology"])
+    bench.add_argument("suite", choices=["arms", "sim", "perception", "topology", "episodes"])
     bench.add_argument(
         "--count",
         type=int,
         default=None,
-        help="cases (arms: 200, sim: 20, perception: 500, topology: 500)",
+        help="cases (arms: 200, sim: 20, perception: 500, topology: 500, episodes: 50)",
+    )
+    bench.add_argument(
+        "--jobs", type=int, default=1, help="episodes: processes to run them in (default 1)"
     )
     bench.add_argument(
         "--source",
@@ -101,7 +116,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     config_path = getattr(args, "bench_config", None) or args.config or default_config()
     try:
         if args.command == "bench":
-            return _bench(config_path, args.suite, args.count, args.seed, args.json, args.source)
+            return _bench(
+                config_path, args.suite, args.count, args.seed, args.json, args.source, args.jobs
+            )
         if args.command == "features":
             return _features(config_path, args)
         if args.command == "infer":
@@ -110,15 +127,17 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _simulate(config_path, args.source, args.seed, args.count, args.out)
         if args.check:
             return _check(config_path)
-        print(
-            "unfold-towel: the unfolding job is not available yet; run with --check to "
-            "validate the cell",
-            file=sys.stderr,
-        )
-        return EXIT_USAGE
+        if args.max_regrasps is not None and args.max_regrasps < 0:
+            raise ConfigError("--max-regrasps", f"must be 0 or more, got {args.max_regrasps}")
+        from unfold_towel.tasks.job import run_job
+
+        return run_job(config_path, args.seed, args.max_regrasps, args.report).exit_code
     except ConfigError as error:
         print(f"unfold-towel: config error: {error}", file=sys.stderr)
         return EXIT_USAGE
+    except HardwareError as error:
+        print(f"unfold-towel: hardware fault: {error}", file=sys.stderr)
+        return EXIT_HARDWARE
     except UnfoldTowelError as error:
         print(f"unfold-towel: {error}", file=sys.stderr)
         return EXIT_FAILED
@@ -136,12 +155,18 @@ def _check(config_path: Path) -> int:
 
 
 def _bench(
-    config_path: Path, suite: str, count: int | None, seed: int, as_json: bool, source: str
+    config_path: Path,
+    suite: str,
+    count: int | None,
+    seed: int,
+    as_json: bool,
+    source: str,
+    jobs: int,
 ) -> int:
     from unfold_towel.configs.cell import load_cell
 
     count = (
-        {"arms": 200, "sim": 20, "perception": 500, "topology": 500}[suite]
+        {"arms": 200, "sim": 20, "perception": 500, "topology": 500, "episodes": 50}[suite]
         if count is None
         else count
     )
@@ -164,6 +189,10 @@ def _bench(
         from unfold_towel.tasks.perception_bench import run_perception_bench
 
         result = run_perception_bench(config, source, count, seed).as_dict()
+    elif suite == "episodes":
+        from unfold_towel.tasks.episode_bench import run_episode_bench
+
+        result = run_episode_bench(config, count, seed, max(jobs, 1))
     else:
         from unfold_towel.tasks.topology_bench import run_topology_bench
 

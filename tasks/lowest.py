@@ -24,7 +24,8 @@ def lowest_towel_point(
     """The towel's lowest visible point along gravity, in the optical frame."""
     validate_frame(frame, grasp_pixel)
     segmentation = segment_towel(frame, grasp_pixel, grasp_point_camera_m, PerceptionParams())
-    points = frame.points_camera_m()[segmentation.mask]
+    # Holes filled into the mask have no reading; only measured points can be lowest.
+    points = frame.points_camera_m()[segmentation.mask & (frame.depth_m > 0)]
     if len(points) == 0:
         raise PerceptionError("no towel in view below the gripper")
     down = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])

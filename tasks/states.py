@@ -56,7 +56,9 @@ TRANSITIONS: dict[State, frozenset[State]] = {
     State.HANDOVER: frozenset({State.RETURN, State.ABORTED}),
     State.PRESENT: frozenset({State.CAPTURE, State.ABORTED}),
     State.SPREAD: frozenset({State.VERIFY, State.RELEASE, State.ABORTED}),
-    State.VERIFY: frozenset({State.DONE, State.RELEASE, State.VERIFY, State.ABORTED}),
+    State.VERIFY: frozenset(
+        {State.DONE, State.RELEASE, State.HANDOVER, State.VERIFY, State.ABORTED}
+    ),
     State.RELEASE: frozenset({State.RETURN, State.ABORTED}),
     State.RETURN: frozenset(
         {State.CAPTURE, State.PLAN, State.PRESENT, State.NOT_UNFOLDED, State.ABORTED}

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from enum import Enum
 from typing import Any
 
 import numpy as np
@@ -34,6 +35,16 @@ from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.spread import SpreadCheck, check_spread, spread_poses
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.topology.grasp import ranked_targets
+
+
+class Strategy(Enum):
+    TOPOLOGY = "topology"
+    """The seed paper's: grasp the visible point nearest a neighbouring corner."""
+    LOWEST_POINT = "lowest_point"
+    """The baseline, no topology: lowest-point regrasping (Osawa et al. 2007,
+    Cusumano-Towner et al. 2011) with two arms. The free arm takes the lowest point and
+    spreads; if the spread check fails, the other arm lets go and presents, and again."""
+
 
 TICK_S = 0.02
 COMPUTE_TIMEOUT_S = 60.0
@@ -94,7 +105,9 @@ class UnfoldTask:
         cell: Cell,
         max_regrasps: int | None = None,
         on_transition: Callable[[Transition], None] | None = None,
+        strategy: Strategy = Strategy.TOPOLOGY,
     ) -> None:
+        self.strategy = strategy
         self.config, self.model, self.planner, self.cell = config, model, planner, cell
         self.task = config.task
         self.max_regrasps = self.task.max_regrasps if max_regrasps is None else max_regrasps
@@ -115,7 +128,7 @@ class UnfoldTask:
         self.fault = False
         self.reason = ""
         self.home: dict[ArmName, FloatArray] = {
-            arm: cell.arms[arm].joint_state().position for arm in ("left", "right")
+            arm: model.arms[arm].home for arm in ("left", "right")
         }
         self._motion: Motion | None = None
         self._deadline = 0.0
@@ -153,6 +166,8 @@ class UnfoldTask:
                 result = dropped or handlers[self.state]()
             except (HardwareError, SafetyError) as error:
                 self.fault = True
+                result = (State.ABORTED, str(error))
+            except PlanningError as error:  # no safe motion: stop where we are
                 result = (State.ABORTED, str(error))
             if result is not None:
                 self._go(*result)
@@ -271,12 +286,31 @@ class UnfoldTask:
         try:
             if self.phase == "acquire":
                 self._candidates = [self._lowest(step)]
+            elif self.strategy is Strategy.LOWEST_POINT:
+                lowest = self._lowest(step)
+                self._candidates = [
+                    Candidate(lowest.point_in_base, 0.0, None, None, "lowest point (baseline)")
+                ]
             else:
                 step.inference = infer(frame, grasp_pixel, point)
                 self._candidates = self._unfold_candidates(step.inference, frame)
-        except (PerceptionError, TopologyError) as error:
+        except PerceptionError as error:
             step.outcome = str(error)
             return self._capture_failed(str(error))
+        except TopologyError as error:
+            # The towel is in view but its features make no hanging towel: another
+            # capture shows the same cloth, so change the cloth instead. Taking the lowest
+            # point (the opposite corner) and letting go of the held one, the paper's
+            # regrasp, hangs the folds at the present grasp point open.
+            step.outcome = str(error)
+            if self.grasps > self.max_regrasps:
+                return State.NOT_UNFOLDED, f"{error}; regrasps used up"
+            try:
+                self._candidates = [self._lowest(step)]
+            except PerceptionError as lost:
+                return self._capture_failed(str(lost))
+            step.candidates = list(self._candidates)
+            return State.PLAN, f"{error}: regrasp at the lowest point"
         self.capture_failures = 0
         step.candidates = list(self._candidates)
         if not self._candidates:
@@ -397,9 +431,16 @@ class UnfoldTask:
             self._motion = self.cell.grippers[self.holder].open()
             return State.HANDOVER, f"{self.free} holds the lowest point; {self.holder} lets go"
         assert chosen.corner_distance_m is not None
-        assert chosen.side_length_m is not None
         if chosen.corner_distance_m <= self.task.corner_within_m:
-            return self._start_spread(State.SPREAD, (1.0, 0.9, 0.8), chosen.side_length_m)
+            q = self._q_cell()
+            between = (
+                self.model.tcp_pose(q, self.holder)[:3, 3]
+                - self.model.tcp_pose(q, self.free)[:3, 3]
+            )
+            # Without a size estimate (the baseline), the cloth between the grippers is
+            # at least as long as the straight line.
+            side = chosen.side_length_m or float(np.linalg.norm(between))
+            return self._start_spread(State.SPREAD, (1.0, 0.9, 0.8), side)
         step.outcome = f"grasped a point {chosen.corner_distance_m * 100:.0f} cm from the corner"
         assert chosen.along_m is not None
         return self._start_spread(State.TAUT, (0.95, 0.85), chosen.along_m)
@@ -504,6 +545,9 @@ class UnfoldTask:
             step.outcome = "unfolded"
             return State.DONE, f"hangs from two neighbouring corners: {check.reason}"
         step.outcome = f"not spread: {check.reason}"
+        if self.strategy is Strategy.LOWEST_POINT:
+            self._motion = self.cell.grippers[self.holder].open()
+            return State.HANDOVER, f"{step.outcome}; {self.holder} lets go, {self.free} holds"
         self._after_return = State.CAPTURE
         self._start_release()
         return State.RELEASE, f"{step.outcome}; release and regrasp"
@@ -536,7 +580,10 @@ class UnfoldTask:
             return None
         if self._after_return is State.PRESENT:
             hold = GraspPose.from_tcp_pose(self.config.hold.tcp_in_base.matrix)
-            trajectory = self.planner.plan_to_pose(self.holder, hold, self._q_cell(), "present")
+            try:
+                trajectory = self.planner.plan_to_pose(self.holder, hold, self._q_cell(), "present")
+            except PlanningError as error:
+                return State.CAPTURE, f"cannot present at the hold pose ({error}); seen as it is"
             self._motion = self.cell.arms[self.holder].execute(trajectory)
             self._deadline = trajectory.duration_s
             self._settle_until = -1.0

@@ -198,6 +198,8 @@ def ranked_targets(analysis: Analysis, count: int, apart_m: float = 0.04) -> lis
         candidate = pool[int(k)]
         # The lowest point is the opposite corner (the paper's premise): a mapping that
         # puts a neighbouring corner there contradicts it, so the point is not offered.
+        if not np.all(np.isfinite(candidate.point)):
+            continue  # an edge stretch without depth: nowhere to send the gripper
         if np.linalg.norm(candidate.point - lowest) < OPPOSITE_CLEARANCE_M:
             continue
         if any(np.linalg.norm(candidate.point - t.point_camera_m) < apart_m for t in chosen):

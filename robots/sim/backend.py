@@ -66,22 +66,36 @@ class Judgement:
     on_floor: bool
 
 
+_EVENT: dict[FaultKind, str] = {
+    "camera_timeout": "capture",
+    "empty_frame": "capture",
+    "grasp_miss": "close",
+    "slip": "motion",
+    "arm_stop": "trajectory",
+}
+"""The device event each fault strikes: the ``at``-th one of them (of its arm, if given;
+``motion`` counts every arm's trajectories, and the gripper of the fault's arm, by default
+the holding one, lets go halfway through)."""
+
+
 class _Faults:
     def __init__(self, faults: list[FaultConfig]) -> None:
         self._faults = faults
-        self._counts: Counter[tuple[FaultKind, ArmName | None]] = Counter()
+        self._counts: Counter[tuple[str, ArmName | None]] = Counter()
 
-    def fires(self, kind: FaultKind, arm: ArmName | None = None) -> bool:
-        """Count one event of ``kind`` (for ``arm``) and say whether a fault strikes it."""
-        hit = False
-        for key in {(kind, None), (kind, arm)}:
+    def strike(self, event: str, arm: ArmName | None = None) -> dict[FaultKind, FaultConfig]:
+        """Count one ``event`` (of ``arm``) and return the faults that strike it."""
+        for key in {(event, None), (event, arm)}:
             self._counts[key] += 1
-        for fault in self._faults:
-            if fault.kind != kind or (fault.arm is not None and fault.arm != arm):
-                continue
-            n = self._counts[(kind, fault.arm)]
-            hit |= fault.at <= n < fault.at + fault.count
-        return hit
+        return {
+            fault.kind: fault
+            for fault in self._faults
+            if _EVENT[fault.kind] == event
+            and (fault.arm is None or fault.arm == arm or event == "motion")
+            and fault.at
+            <= self._counts[(event, None if event == "motion" else fault.arm)]
+            < fault.at + fault.count
+        }
 
 
 class SimWorld:
@@ -104,7 +118,9 @@ class SimWorld:
         )
         self.q = np.asarray(q_start, dtype=np.float64).copy()
         self.qd = np.zeros_like(self.q)
-        self._motions: dict[ArmName, tuple[ArmTrajectory, float, SimMotion, bool, bool]] = {}
+        self._motions: dict[
+            ArmName, tuple[ArmTrajectory, float, SimMotion, bool, ArmName | None]
+        ] = {}
         self._grippers: dict[ArmName, tuple[float, SimMotion, bool]] = {}
         self._ticks = 0
         self.faults = _Faults(sim.faults)
@@ -112,13 +128,9 @@ class SimWorld:
         hold_pose = cell.tcp_pose(self.q, hold.arm)
         camera_in_base = config.camera.pose_in_base.matrix
         if sim.start == "corner":
+            style = HangStyle.random(self.rng) if sim.style == "random" else HangStyle(sim.style)
             self.hanging: Hanging = hang_towel(
-                self.cloth,
-                hold.arm,
-                hold_pose,
-                camera_in_base,
-                self.rng,
-                HangStyle.random(self.rng),
+                self.cloth, hold.arm, hold_pose, camera_in_base, self.rng, style
             )
         else:
             self.hanging = hang_from_point(
@@ -164,6 +176,7 @@ class SimWorld:
     def _update_arms(self) -> None:
         now = self.time_s
         for arm, (trajectory, start, motion, stop_midway, slip) in list(self._motions.items()):
+            # slip: the gripper that lets go halfway, if any
             chain = self.cell.arms[arm]
             elapsed = now - start
             if motion.status is not MotionStatus.RUNNING:
@@ -176,9 +189,9 @@ class SimWorld:
                 motion.message = f"{arm} arm: protective stop midway through the trajectory"
                 del self._motions[arm]
                 continue
-            if slip and elapsed >= trajectory.duration_s / 2:
-                self.cloth.open(arm)
-                self._motions[arm] = (trajectory, start, motion, stop_midway, False)
+            if slip is not None and elapsed >= trajectory.duration_s / 2:
+                self.cloth.open(slip)
+                self._motions[arm] = (trajectory, start, motion, stop_midway, None)
             q, qd = trajectory.at_time(elapsed)
             self.q[chain.q_indices] = q
             self.qd[chain.q_indices] = qd
@@ -192,11 +205,12 @@ class SimWorld:
         for arm, (end, motion, closing) in list(self._grippers.items()):
             if now < end:
                 continue
-            if closing and motion.status is MotionStatus.RUNNING:
-                if self.faults.fires("grasp_miss", arm):
-                    pass  # the fingers close on air
-                else:
-                    self.cloth.close(arm)
+            if (
+                closing
+                and motion.status is MotionStatus.RUNNING
+                and "grasp_miss" not in self.faults.strike("close", arm)
+            ):
+                self.cloth.close(arm)  # a missed grasp closes on air
             if motion.status is MotionStatus.RUNNING:
                 motion.status = MotionStatus.SUCCEEDED
             del self._grippers[arm]
@@ -217,8 +231,9 @@ class SimWorld:
         if arm in self._motions:
             raise HardwareError(f"{arm} arm is already executing a trajectory")
         motion = SimMotion()
-        stop = self.faults.fires("arm_stop", arm)
-        slip = self.faults.fires("slip", arm) and len(self.cloth.pinched(arm)) > 0
+        stop = "arm_stop" in self.faults.strike("trajectory", arm)
+        slipping = self.faults.strike("motion").get("slip")
+        slip = None if slipping is None else slipping.arm or self.config.hold.arm
         self._motions[arm] = (trajectory, self.time_s, motion, stop, slip)
         return motion
 
@@ -239,7 +254,8 @@ class SimWorld:
         return len(self.cloth.pinched(arm)) > 0
 
     def capture(self, timeout_s: float) -> DepthFrame:
-        if self.faults.fires("camera_timeout"):
+        faults = self.faults.strike("capture")
+        if "camera_timeout" in faults:
             self.advance(timeout_s)
             raise HardwareError(f"depth camera: no frame within {timeout_s:.1f} s")
         camera = self.config.camera
@@ -249,7 +265,7 @@ class SimWorld:
             moving_scene(self.cloth, self.config, self.hanging.held), camera_in_base, intrinsics
         )
         frame = capture(composite(room_view(self.config), moving), camera, self.rng, self.time_s)
-        if self.faults.fires("empty_frame"):
+        if "empty_frame" in faults:
             frame = DepthFrame(
                 np.zeros_like(frame.depth_m),
                 frame.intrinsics,

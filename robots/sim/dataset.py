@@ -57,7 +57,7 @@ def write_frame(out: Path, index: int, frame: DepthFrame, truth: FrameTruth) -> 
         if millimetres.max(initial=0) > np.iinfo(np.uint16).max:
             raise DatasetError("depth beyond 65.535 m cannot be stored as 16-bit millimetres")
         _imwrite(staging / "depth.png", millimetres.astype(np.uint16))
-        (staging / "camera.yaml").write_text(yaml.safe_dump(_camera_dict(frame), sort_keys=False))
+        (staging / "camera.yaml").write_text(yaml.safe_dump(camera_dict(frame), sort_keys=False))
         (staging / "truth.json").write_text(json.dumps(_truth_dict(truth), indent=1))
         np.savez_compressed(staging / "towel_ab.npz", towel_ab=truth.towel_ab.astype(np.float32))
         _imwrite(staging / "preview.png", preview(frame, truth))
@@ -172,7 +172,7 @@ def preview(frame: DepthFrame, truth: FrameTruth) -> np.ndarray:
     return image
 
 
-def _camera_dict(frame: DepthFrame) -> dict[str, Any]:
+def camera_dict(frame: DepthFrame) -> dict[str, Any]:
     k = frame.intrinsics
     matrix = [
         k.fx_in_pixels,

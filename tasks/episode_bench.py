@@ -1,0 +1,114 @@
+"""``unfold-towel bench episodes``: whole simulated unfoldings, judged by ground truth.
+
+Each seed is one scenario (towel size, how it hangs, sensor noise); the same
+scenarios run twice in one command, once with the topology strategy and once
+with the baseline (lowest-point regrasping, no topology), so the two columns
+compare like with like. Success is what the simulation says at the end (two
+neighbouring corners held and spread), never what the robot believes; how
+often the robot's belief was wrong is reported beside it.
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass
+from typing import Any
+
+from unfold_towel.arms.grasp_plan import GraspPlanner
+from unfold_towel.arms.model import CellModel
+from unfold_towel.configs.cell import CellConfig
+from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+from unfold_towel.tasks.states import State
+from unfold_towel.tasks.unfold import Strategy, UnfoldTask
+
+
+@dataclass(frozen=True)
+class Episode:
+    seed: int
+    strategy: str
+    result: str
+    unfolded: bool
+    """Ground truth at the end."""
+    believed: bool
+    """The robot ended in DONE."""
+    regrasps: int
+    episode_s: float
+    """Simulated cell time from the first capture to the end."""
+    wall_s: float
+    reason: str
+
+
+_PLANNERS: dict[str, tuple[CellModel, GraspPlanner]] = {}
+
+
+def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
+    key = config.model_dump_json()
+    if key not in _PLANNERS:
+        model = CellModel.from_config(config)
+        _PLANNERS[key] = (model, GraspPlanner(model))
+    model, planner = _PLANNERS[key]
+    started = time.perf_counter()
+    _, q = planner.holding_configuration()
+    world = SimWorld(config, model, q, seed)
+    task = UnfoldTask(config, model, planner, sim_cell(world), strategy=strategy)
+    outcome = task.run()
+    judgement = world.judge()
+    return Episode(
+        seed=seed,
+        strategy=strategy.value,
+        result=outcome.state.value,
+        unfolded=judgement.unfolded,
+        believed=outcome.state is State.DONE,
+        regrasps=outcome.regrasps,
+        episode_s=outcome.duration_s,
+        wall_s=time.perf_counter() - started,
+        reason=outcome.reason,
+    )
+
+
+def _run(job: tuple[CellConfig, int, Strategy]) -> Episode:
+    return run_episode(*job)
+
+
+def summarise(episodes: list[Episode]) -> dict[str, Any]:
+    return {
+        "success_rate": round(sum(e.unfolded for e in episodes) / len(episodes), 4),
+        "mean_regrasps": round(statistics.fmean(e.regrasps for e in episodes), 3),
+        "median_episode_s": round(statistics.median(e.episode_s for e in episodes), 2),
+        "believed_unfolded_rate": round(sum(e.believed for e in episodes) / len(episodes), 4),
+        "false_unfolded": sum(e.believed and not e.unfolded for e in episodes),
+        "results": dict(Counter(e.result for e in episodes)),
+        "median_wall_s": round(statistics.median(e.wall_s for e in episodes), 1),
+    }
+
+
+def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -> dict[str, Any]:
+    work = [(config, s, strategy) for strategy in Strategy for s in range(seed, seed + count)]
+    if jobs > 1:
+        with ProcessPoolExecutor(jobs) as pool:
+            episodes = list(pool.map(_run, work))
+    else:
+        episodes = [_run(job) for job in work]
+    ours = [e for e in episodes if e.strategy == Strategy.TOPOLOGY.value]
+    baseline = [e for e in episodes if e.strategy == Strategy.LOWEST_POINT.value]
+    return {
+        "episodes": count,
+        "seed": seed,
+        "max_regrasps": config.task.max_regrasps,
+        **summarise(ours),
+        "baseline": summarise(baseline),
+        "per_seed": [
+            {
+                "seed": a.seed,
+                "ours": a.result,
+                "unfolded": a.unfolded,
+                "regrasps": a.regrasps,
+                "baseline": b.result,
+                "baseline_unfolded": b.unfolded,
+            }
+            for a, b in zip(ours, baseline, strict=True)
+        ],
+    }

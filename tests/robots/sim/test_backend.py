@@ -1,0 +1,135 @@
+"""The sim backend behind the hardware interface: arms follow, grippers pinch, faults strike."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from unfold_towel.arms.grasp_plan import GraspPlanner
+from unfold_towel.arms.model import CellModel
+from unfold_towel.arms.trajectory import ArmTrajectory, plan_segment
+from unfold_towel.configs.cell import CellConfig, FaultConfig, SimConfig
+from unfold_towel.errors import HardwareError
+from unfold_towel.robots.interface import Cell, MotionStatus
+from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+
+
+def small_world(
+    config: CellConfig,
+    planner: GraspPlanner,
+    seed: int = 0,
+    faults: list[FaultConfig] | None = None,
+) -> tuple[SimWorld, Cell]:
+    """A 0.4 x 0.3 m towel on a 5 cm grid: the same physics, a few seconds to settle."""
+    sim = SimConfig(towel_size_m=(0.4, 0.3), towel_spacing_m=0.05, faults=faults or [])
+    small = config.model_copy(update={"sim": sim})
+    _, q = planner.holding_configuration()
+    world = SimWorld(small, planner.cell, q, seed)
+    return world, sim_cell(world)
+
+
+def _move(cell: CellModel, cell_devices: Cell, offset: float) -> ArmTrajectory:
+    chain = cell.arms["right"]
+    start = cell_devices.arms["right"].joint_state().position
+    return ArmTrajectory(
+        "right", chain.joint_names, (plan_segment(chain, "test", start, start + offset),)
+    )
+
+
+def test_an_arm_follows_its_trajectory_and_its_gripper_moves_with_it(
+    config: CellConfig, planner: GraspPlanner, cell: CellModel
+) -> None:
+    world, devices = small_world(config, planner)
+    trajectory = _move(cell, devices, 0.2)
+    before = world.cloth.gripper_pose("right")[:3, 3].copy()
+    motion = devices.arms["right"].execute(trajectory)
+    devices.clock.sleep(trajectory.duration_s / 2)
+    assert motion.status.value == "running"  # not narrowed: the status changes
+    assert np.max(np.abs(devices.arms["right"].joint_state().velocity)) > 0.01
+    devices.clock.sleep(trajectory.duration_s / 2 + 0.05)
+    assert motion.status is MotionStatus.SUCCEEDED
+    state = devices.arms["right"].joint_state()
+    np.testing.assert_allclose(state.position, trajectory.goal, atol=1e-9)
+    assert np.all(state.velocity == 0.0)
+    q = cell.with_arm(cell.home(), "right", state.position)
+    np.testing.assert_allclose(
+        world.cloth.gripper_pose("right")[:3, 3], cell.tcp_pose(q, "right")[:3, 3], atol=1e-9
+    )
+    assert np.linalg.norm(world.cloth.gripper_pose("right")[:3, 3] - before) > 0.05
+
+
+def test_the_towel_hangs_from_gripper_a_and_a_capture_sees_it(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    world, devices = small_world(config, planner)
+    assert devices.grippers["left"].holding()
+    assert not devices.grippers["right"].holding()
+    frame = devices.camera.capture(1.0)
+    assert frame.depth_m.shape == (480, 640)
+    towel_depth = (frame.depth_m > 1.2) & (frame.depth_m < 1.9)  # the towel, 1.55 m away
+    assert np.count_nonzero(towel_depth) > 2000
+    assert world.judge().corners_held == {"left": "held", "right": None}
+
+
+def test_an_opened_gripper_drops_the_towel_to_the_floor(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    world, devices = small_world(config, planner)
+    motion = devices.grippers["left"].open()
+    devices.clock.sleep(4.0)  # still-air drag slows the fall
+    assert motion.status is MotionStatus.SUCCEEDED
+    assert not devices.grippers["left"].holding()
+    heights = world.cloth.vertices()[:, 2]
+    assert heights.max() < 0.3  # a crumpled heap on the floor
+    assert heights.mean() < 0.1
+    assert world.judge().on_floor
+
+
+def test_a_missed_grasp_closes_on_nothing(config: CellConfig, planner: GraspPlanner) -> None:
+    world, devices = small_world(config, planner, faults=[FaultConfig(kind="grasp_miss")])
+    # Put the right TCP where the left one holds cloth: a normal close would pinch it.
+    world.cloth.set_gripper_pose("right", world.cloth.gripper_pose("left"))
+    motion = devices.grippers["right"].close()
+    world._update_grippers()
+    devices.clock.sleep(0.5)
+    assert motion.status is MotionStatus.SUCCEEDED
+    assert not devices.grippers["right"].holding()
+
+
+def test_camera_faults_time_out_then_deliver_an_empty_frame(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    faults = [FaultConfig(kind="camera_timeout"), FaultConfig(kind="empty_frame", at=2)]
+    _, devices = small_world(config, planner, faults=faults)
+    start = devices.clock.now()
+    with pytest.raises(HardwareError, match=r"no frame within 1\.5 s"):
+        devices.camera.capture(1.5)
+    assert devices.clock.now() - start >= 1.5
+    empty = devices.camera.capture(1.5)
+    assert np.count_nonzero(empty.depth_m) == 0
+    assert np.count_nonzero(devices.camera.capture(1.5).depth_m) > 0
+
+
+def test_an_arm_that_stops_midway_faults_and_stays_put(
+    config: CellConfig, planner: GraspPlanner, cell: CellModel
+) -> None:
+    _, devices = small_world(config, planner, faults=[FaultConfig(kind="arm_stop", arm="right")])
+    trajectory = _move(cell, devices, 0.3)
+    motion = devices.arms["right"].execute(trajectory)
+    devices.clock.sleep(trajectory.duration_s + 0.5)
+    assert motion.status is MotionStatus.FAULTED
+    assert "protective stop" in motion.message
+    position = devices.arms["right"].joint_state().position
+    assert 0.05 < np.max(np.abs(position - trajectory.start)) < 0.25
+
+
+def test_the_towel_slips_out_of_the_holding_gripper(
+    config: CellConfig, planner: GraspPlanner, cell: CellModel
+) -> None:
+    """The holding gripper lets go while the other arm moves, as a towel slipping would."""
+    _, devices = small_world(config, planner, faults=[FaultConfig(kind="slip")])
+    trajectory = _move(cell, devices, 0.1)
+    devices.arms["right"].execute(trajectory)
+    devices.clock.sleep(trajectory.duration_s / 2 - 0.05)
+    assert devices.grippers["left"].holding()
+    devices.clock.sleep(0.1)
+    assert not devices.grippers["left"].holding()

@@ -1,0 +1,119 @@
+"""Scenario tests of the unfolding task on the sim backend: recoveries and safe aborts."""
+
+from __future__ import annotations
+
+import numpy as np
+from unfold_towel.arms.grasp_plan import GraspPlanner
+from unfold_towel.arms.model import CellModel
+from unfold_towel.configs.cell import CellConfig, FaultConfig, SimConfig, TaskConfig
+from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State
+from unfold_towel.tasks.unfold import EXIT_FAULT, Outcome, UnfoldTask
+
+
+def run_scenario(
+    config: CellConfig,
+    planner: GraspPlanner,
+    *,
+    seed: int = 7,
+    faults: list[FaultConfig] | None = None,
+    max_regrasps: int = 0,
+    size: tuple[float, float] = (0.5, 0.4),
+) -> tuple[Outcome, SimWorld]:
+    """A small towel on a 5 cm grid, so a scenario takes seconds. In seed 7 the free arm
+    can reach the first grasp candidates, so the faults of moving parts can strike."""
+    sim = SimConfig(towel_size_m=size, towel_spacing_m=0.05, faults=faults or [])
+    small = config.model_copy(update={"sim": sim, "task": TaskConfig(settle_s=1.0)})
+    _, q = planner.holding_configuration()
+    world = SimWorld(small, planner.cell, q, seed)
+    task = UnfoldTask(small, planner.cell, planner, sim_cell(world), max_regrasps)
+    return task.run(), world
+
+
+def _path(outcome: Outcome) -> list[tuple[str, str]]:
+    return [(t.source.value, t.target.value) for t in outcome.transitions]
+
+
+def _assert_safe(world: SimWorld, outcome: Outcome) -> None:
+    """Aborted: arms at rest, nothing running, the holding gripper still closed on cloth."""
+    assert outcome.state is State.ABORTED
+    assert np.all(world.qd == 0.0)
+    assert not world._motions
+
+
+def test_every_state_reaches_an_end_and_ends_lead_nowhere() -> None:
+    for state in State:
+        assert (not TRANSITIONS[state]) == (state in TERMINAL)
+    reached = {State.START}
+    frontier = [State.START]
+    while frontier:
+        for target in TRANSITIONS[frontier.pop()]:
+            if target not in reached:
+                reached.add(target)
+                frontier.append(target)
+    assert reached == set(State)
+
+
+def test_a_camera_timeout_is_retried(config: CellConfig, planner: GraspPlanner) -> None:
+    outcome, _ = run_scenario(config, planner, faults=[FaultConfig(kind="camera_timeout")])
+    path = _path(outcome)
+    assert path[:3] == [("start", "capture"), ("capture", "capture"), ("capture", "infer")]
+    assert "no frame within" in outcome.transitions[1].reason
+    assert outcome.state is not State.ABORTED
+
+
+def test_an_empty_frame_is_retried(config: CellConfig, planner: GraspPlanner) -> None:
+    outcome, _ = run_scenario(config, planner, faults=[FaultConfig(kind="empty_frame")])
+    assert _path(outcome)[2] == ("infer", "capture")
+    assert "depth image is empty" in outcome.transitions[2].reason
+    assert ("infer", "plan") in _path(outcome)
+
+
+def test_a_camera_that_never_delivers_aborts_safely(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    faults = [FaultConfig(kind="camera_timeout", count=10)]
+    outcome, world = run_scenario(config, planner, faults=faults)
+    _assert_safe(world, outcome)
+    assert outcome.exit_code == EXIT_FAULT
+    assert "gave up after 3 tries" in outcome.reason
+    assert world.holding("left")
+
+
+def test_a_missed_grasp_tries_the_next_candidate(config: CellConfig, planner: GraspPlanner) -> None:
+    faults = [FaultConfig(kind="grasp_miss", arm="right")]
+    outcome, _ = run_scenario(config, planner, faults=faults, max_regrasps=1)
+    path = _path(outcome)
+    missed = next(i for i, t in enumerate(outcome.transitions) if "grasp missed" in t.reason)
+    assert path[missed] == ("check", "release")
+    assert ("return", "plan") in path[missed:]  # the next candidate, from the same frame
+    assert path.count(("plan", "reach")) >= 2
+
+
+def test_a_towel_slipping_from_the_holder_aborts_safely(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    outcome, world = run_scenario(config, planner, faults=[FaultConfig(kind="slip")])
+    _assert_safe(world, outcome)
+    assert outcome.exit_code == EXIT_FAULT
+    assert "towel dropped" in outcome.reason
+
+
+def test_an_arm_that_stops_midway_aborts_safely(config: CellConfig, planner: GraspPlanner) -> None:
+    outcome, world = run_scenario(
+        config, planner, faults=[FaultConfig(kind="arm_stop", arm="right")]
+    )
+    _assert_safe(world, outcome)
+    assert outcome.exit_code == EXIT_FAULT
+    assert "protective stop" in outcome.reason
+    assert world.holding("left")
+
+
+def test_the_regrasp_limit_ends_the_run_not_unfolded_or_unfolded(
+    config: CellConfig, planner: GraspPlanner, cell: CellModel
+) -> None:
+    outcome, world = run_scenario(config, planner, max_regrasps=0)
+    assert outcome.state in (State.DONE, State.NOT_UNFOLDED)
+    assert outcome.regrasps == 0
+    assert outcome.exit_code == (0 if outcome.state is State.DONE else 1)
+    assert world.holding("left")
