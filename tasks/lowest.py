@@ -14,6 +14,7 @@ from unfold_towel.geometry import FloatArray
 from unfold_towel.perception.params import PerceptionParams
 from unfold_towel.perception.segmentation import segment_towel, validate_frame
 
+SLAB_M = 0.35
 LOWEST_BAND_M = 0.02
 """Points this close to the lowest one are averaged, so one noisy pixel cannot pick it."""
 
@@ -26,6 +27,9 @@ def lowest_towel_point(
     segmentation = segment_towel(frame, grasp_pixel, grasp_point_camera_m, PerceptionParams())
     # Holes filled into the mask have no reading; only measured points can be lowest.
     points = frame.points_camera_m()[segmentation.mask & (frame.depth_m > 0)]
+    # A hanging towel spreads little in depth around its grasp point; what lies farther
+    # (a table face the mask ran into) is not towel.
+    points = points[np.abs(points[:, 2] - grasp_point_camera_m[2]) <= SLAB_M]
     if len(points) == 0:
         raise PerceptionError("no towel in view below the gripper")
     down = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])

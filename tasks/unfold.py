@@ -493,6 +493,26 @@ class UnfoldTask:
         self._start_release()
         return State.RELEASE, "side drawn taut and seen; release and regrasp"
 
+    def _present_trajectory(self) -> ArmTrajectory:
+        """The new holder to the hold pose, or beside it on its own side, pointing down or
+        tilted: an arm that took over the towel may not reach the other arm's pose."""
+        hold = self.config.hold.tcp_in_base.matrix
+        q = self._q_cell()
+        base = self.model.frame_pose(q, self.config.arms[self.holder].base_link)[:3, 3]
+        side = base - hold[:3, 3]
+        side[2] = 0.0
+        side /= max(float(np.linalg.norm(side)), 1e-9)
+        failure: PlanningError | None = None
+        for shift in (0.0, 0.1, 0.2):
+            for approach in (hold[:3, 2], np.array([0.0, 0.0, -1.0]) + 0.5 * side):
+                pose = GraspPose(hold[:3, 3] + shift * side, approach)
+                try:
+                    return self.planner.plan_to_pose(self.holder, pose, q, "present")
+                except PlanningError as error:
+                    failure = error
+        assert failure is not None
+        raise failure
+
     def _present(self) -> tuple[State, str] | None:
         assert self._motion is not None
         if self._settle_until < 0:
@@ -579,9 +599,8 @@ class UnfoldTask:
         if self.cell.clock.now() < self._settle_until:
             return None
         if self._after_return is State.PRESENT:
-            hold = GraspPose.from_tcp_pose(self.config.hold.tcp_in_base.matrix)
             try:
-                trajectory = self.planner.plan_to_pose(self.holder, hold, self._q_cell(), "present")
+                trajectory = self._present_trajectory()
             except PlanningError as error:
                 return State.CAPTURE, f"cannot present at the hold pose ({error}); seen as it is"
             self._motion = self.cell.arms[self.holder].execute(trajectory)
