@@ -260,6 +260,9 @@ class TaskConfig(_Strict):
     grasp_candidates: int = Field(default=6, gt=0)
     corner_within_m: PositiveFloat = 0.04
     """A grasp this close to a corner on the unfolded towel counts as the corner."""
+    acquire_corner: bool = False
+    """The towel arrives held at any point: first take its lowest point (a corner) with
+    the free arm and let the other go. Off when the towel is handed over by a corner."""
 
 
 FaultKind = Literal["camera_timeout", "empty_frame", "grasp_miss", "slip", "arm_stop"]

@@ -14,9 +14,10 @@ from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import load_cell
 from unfold_towel.robots.factory import open_cell
+from unfold_towel.tasks.records import Outcome
 from unfold_towel.tasks.report import check_report_folder, write_report
 from unfold_towel.tasks.states import Transition
-from unfold_towel.tasks.unfold import Outcome, UnfoldTask
+from unfold_towel.tasks.unfold import UnfoldTask
 
 
 def run_job(config_path: Path, seed: int, max_regrasps: int | None, report: Path | None) -> Outcome:

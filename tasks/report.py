@@ -22,7 +22,7 @@ from unfold_towel.frame import DepthFrame
 from unfold_towel.perception.debug_image import draw_features
 from unfold_towel.robots.sim.dataset import camera_dict
 from unfold_towel.tasks.outputs import OutputError
-from unfold_towel.tasks.unfold import Outcome, StepRecord, summary
+from unfold_towel.tasks.records import Outcome, StepRecord, summary
 from unfold_towel.topology.debug_image import draw_topology
 
 PLAN_RATE_HZ = 50.0

@@ -14,13 +14,11 @@ commanded.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, field
 from enum import Enum
-from typing import Any
 
 import numpy as np
 from unfold_towel.arms.errors import PlanningError
-from unfold_towel.arms.grasp_plan import GraspPlan, GraspPlanner
+from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.ik import GraspPose
 from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
@@ -32,7 +30,8 @@ from unfold_towel.robots.interface import Cell, Motion, MotionStatus
 from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.infer import Inference, infer
 from unfold_towel.tasks.lowest import lowest_towel_point
-from unfold_towel.tasks.spread import SpreadCheck, check_spread, spread_poses
+from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
+from unfold_towel.tasks.spread import check_spread, spread_poses
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.topology.grasp import ranked_targets
 
@@ -49,51 +48,6 @@ class Strategy(Enum):
 TICK_S = 0.02
 COMPUTE_TIMEOUT_S = 60.0
 EXIT_UNFOLDED, EXIT_NOT_UNFOLDED, EXIT_FAULT = 0, 1, 3
-
-
-@dataclass
-class Candidate:
-    """A point to grasp, in the base frame, and why it was chosen."""
-
-    point_in_base: FloatArray
-    corner_distance_m: float | None
-    """On the unfolded towel, to the nearest neighbouring corner (None: lowest point)."""
-    side_length_m: float | None
-    """The estimated side that ends at that corner."""
-    along_m: float | None
-    """How far from the held corner the point lies on the unfolded towel."""
-    source: str
-    handover: bool = False
-    """The lowest point: once held, the other gripper lets go (a new corner is held)."""
-
-
-@dataclass
-class StepRecord:
-    """What one unfolding step saw, decided and did: the report's material."""
-
-    index: int
-    phase: str
-    frame: DepthFrame | None = None
-    inference: Inference | None = None
-    candidates: list[Candidate] = field(default_factory=list)
-    plan: GraspPlan | None = None
-    spread: SpreadCheck | None = None
-    spread_frame: DepthFrame | None = None
-    taut_frame: DepthFrame | None = None
-    grasp_pixel: tuple[float, float] = (0.0, 0.0)
-    grasp_point: FloatArray | None = None
-    outcome: str = ""
-
-
-@dataclass
-class Outcome:
-    state: State
-    exit_code: int
-    reason: str
-    regrasps: int
-    steps: list[StepRecord]
-    transitions: list[Transition]
-    duration_s: float
 
 
 class UnfoldTask:
@@ -114,9 +68,7 @@ class UnfoldTask:
         self.on_transition = on_transition
         self.holder: ArmName = config.hold.arm
         self.free: ArmName = "right" if self.holder == "left" else "left"
-        self.phase = (
-            "acquire" if config.sim.start == "random_point" and cell.backend == "sim" else "unfold"
-        )
+        self.phase = "acquire" if self.task.acquire_corner else "unfold"
         self.state = State.START
         self.entered_s = cell.clock.now()
         self.started_s = self.entered_s
@@ -608,16 +560,3 @@ class UnfoldTask:
             self._settle_until = -1.0
             return State.PRESENT, f"{self.free} arm home; {self.holder} lifts the towel"
         return self._after_return, "free arm home, cloth settled"
-
-
-def summary(outcome: Outcome, seed: int | None) -> dict[str, Any]:
-    return {
-        "result": outcome.state.value,
-        "exit_code": outcome.exit_code,
-        "reason": outcome.reason,
-        "seed": seed,
-        "regrasps": outcome.regrasps,
-        "steps": len(outcome.steps),
-        "duration_s": round(outcome.duration_s, 3),
-        "transitions": [t.to_dict() for t in outcome.transitions],
-    }

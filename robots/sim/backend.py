@@ -55,6 +55,18 @@ class SimMotion:
             self.message = "cancelled"
 
 
+@dataclass
+class _Following:
+    """An arm following a trajectory since ``start_s``, and what will go wrong on the way."""
+
+    trajectory: ArmTrajectory
+    start_s: float
+    motion: SimMotion
+    stops_midway: bool
+    slips: ArmName | None
+    """The gripper that lets the towel go halfway, if any."""
+
+
 @dataclass(frozen=True)
 class Judgement:
     """What really happened, from the simulation's ground truth."""
@@ -118,9 +130,7 @@ class SimWorld:
         )
         self.q = np.asarray(q_start, dtype=np.float64).copy()
         self.qd = np.zeros_like(self.q)
-        self._motions: dict[
-            ArmName, tuple[ArmTrajectory, float, SimMotion, bool, ArmName | None]
-        ] = {}
+        self._motions: dict[ArmName, _Following] = {}
         self._grippers: dict[ArmName, tuple[float, SimMotion, bool]] = {}
         self._ticks = 0
         self.faults = _Faults(sim.faults)
@@ -175,23 +185,24 @@ class SimWorld:
 
     def _update_arms(self) -> None:
         now = self.time_s
-        for arm, (trajectory, start, motion, stop_midway, slip) in list(self._motions.items()):
-            # slip: the gripper that lets go halfway, if any
+        for arm, following in list(self._motions.items()):
             chain = self.cell.arms[arm]
-            elapsed = now - start
-            if motion.status is not MotionStatus.RUNNING:
+            trajectory, motion = following.trajectory, following.motion
+            elapsed = now - following.start_s
+            if motion.status is not MotionStatus.RUNNING:  # cancelled
                 self.qd[chain.q_indices] = 0.0
                 del self._motions[arm]
                 continue
-            if stop_midway and elapsed >= trajectory.duration_s / 2:
+            halfway = elapsed >= trajectory.duration_s / 2
+            if following.stops_midway and halfway:
                 self.qd[chain.q_indices] = 0.0
                 motion.status = MotionStatus.FAULTED
                 motion.message = f"{arm} arm: protective stop midway through the trajectory"
                 del self._motions[arm]
                 continue
-            if slip is not None and elapsed >= trajectory.duration_s / 2:
-                self.cloth.open(slip)
-                self._motions[arm] = (trajectory, start, motion, stop_midway, None)
+            if following.slips is not None and halfway:
+                self.cloth.open(following.slips)
+                following.slips = None
             q, qd = trajectory.at_time(elapsed)
             self.q[chain.q_indices] = q
             self.qd[chain.q_indices] = qd
@@ -234,13 +245,13 @@ class SimWorld:
         stop = "arm_stop" in self.faults.strike("trajectory", arm)
         slipping = self.faults.strike("motion").get("slip")
         slip = None if slipping is None else slipping.arm or self.config.hold.arm
-        self._motions[arm] = (trajectory, self.time_s, motion, stop, slip)
+        self._motions[arm] = _Following(trajectory, self.time_s, motion, stop, slip)
         return motion
 
     def stop(self, arm: ArmName) -> None:
-        entry = self._motions.pop(arm, None)
-        if entry is not None:
-            entry[2].cancel()
+        following = self._motions.pop(arm, None)
+        if following is not None:
+            following.motion.cancel()
         self.qd[self.cell.arms[arm].q_indices] = 0.0
 
     def gripper(self, arm: ArmName, closing: bool) -> SimMotion:

@@ -2,13 +2,16 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import CellConfig, FaultConfig, SimConfig, TaskConfig
 from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+from unfold_towel.tasks.records import Outcome
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State
-from unfold_towel.tasks.unfold import EXIT_FAULT, Outcome, UnfoldTask
+from unfold_towel.tasks.unfold import EXIT_FAULT, UnfoldTask
 
 
 def run_scenario(
@@ -18,12 +21,18 @@ def run_scenario(
     seed: int = 7,
     faults: list[FaultConfig] | None = None,
     max_regrasps: int = 0,
-    size: tuple[float, float] = (0.5, 0.4),
+    size: tuple[float, float] | None = (0.5, 0.4),
+    style: Literal["random", "clean", "pinched_fold", "flap_behind"] = "random",
+    settle_s: float = 1.0,
+    start: Literal["corner", "random_point"] = "corner",
 ) -> tuple[Outcome, SimWorld]:
     """A small towel on a 5 cm grid, so a scenario takes seconds. In seed 7 the free arm
     can reach the first grasp candidates, so the faults of moving parts can strike."""
-    sim = SimConfig(towel_size_m=size, towel_spacing_m=0.05, faults=faults or [])
-    small = config.model_copy(update={"sim": sim, "task": TaskConfig(settle_s=1.0)})
+    sim = SimConfig(
+        towel_size_m=size, towel_spacing_m=0.05, style=style, start=start, faults=faults or []
+    )
+    patience = TaskConfig(settle_s=settle_s, acquire_corner=start == "random_point")
+    small = config.model_copy(update={"sim": sim, "task": patience})
     _, q = planner.holding_configuration()
     world = SimWorld(small, planner.cell, q, seed)
     task = UnfoldTask(small, planner.cell, planner, sim_cell(world), max_regrasps)
@@ -39,6 +48,41 @@ def _assert_safe(world: SimWorld, outcome: Outcome) -> None:
     assert outcome.state is State.ABORTED
     assert np.all(world.qd == 0.0)
     assert not world._motions
+
+
+def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """Seed 2, a clean hang of a 0.39 x 0.31 m towel: the first grasp is short of the
+    corner by the robot's estimate, so the side is drawn taut, let go, and the regrasp
+    takes the corner. Judged by ground truth, not by the robot's belief."""
+    outcome, world = run_scenario(
+        config, planner, seed=2, max_regrasps=3, size=None, style="clean", settle_s=1.5
+    )
+    assert outcome.state is State.DONE
+    assert outcome.exit_code == 0
+    assert outcome.regrasps == 1
+    judgement = world.judge()
+    assert judgement.unfolded
+    assert judgement.corners_held["left"] == "held"
+    assert judgement.corners_held["right"] in ("neighbour_a", "neighbour_b")
+    assert ("check", "taut") in _path(outcome)
+
+
+def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    outcome, world = run_scenario(config, planner, seed=0, start="random_point")
+    path = _path(outcome)
+    assert path[:3] == [("start", "capture"), ("capture", "infer"), ("infer", "plan")]
+    assert "lowest point" in outcome.transitions[3].reason
+    handover = path.index(("check", "handover"))
+    assert ("return", "capture") in path[handover:] or ("present", "capture") in path[handover:]
+    held = world.judge().corners_held
+    assert held["left"] is None  # it let go
+    assert held["right"] is not None  # and the right gripper holds a corner
+    assert outcome.steps[0].phase == "acquire"
+    assert outcome.steps[-1].phase == "unfold"
 
 
 def test_every_state_reaches_an_end_and_ends_lead_nowhere() -> None:
