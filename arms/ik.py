@@ -283,7 +283,10 @@ class GraspIK:
                     parts.closing.targetAxis_world = closing
             # Full Newton steps overshoot into joint limits on large reorientations and
             # stall there; a bounded step keeps the descent in the basin it started in.
-            step = parts.solver.solve(False)[self._v_offsets[arm]]
+            try:
+                step = parts.solver.solve(False)[self._v_offsets[arm]]
+            except RuntimeError:
+                break  # placo's QP found no finite step (a degenerate pose): the next seed
             largest = float(np.max(np.abs(step)))
             if largest > _MAX_STEP_RAD:
                 step *= _MAX_STEP_RAD / largest

@@ -70,7 +70,13 @@ def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
 
 
 def _run(job: tuple[CellConfig, int, Strategy]) -> Episode:
-    return run_episode(*job)
+    """One episode; a crash is recorded as that episode's result (and counts as a failure)
+    rather than losing the rest of a long run."""
+    try:
+        return run_episode(*job)
+    except Exception as error:  # reported per episode, with its message
+        _, seed, strategy = job
+        return Episode(seed, strategy.value, "error", False, False, 0, 0.0, 0.0, repr(error))
 
 
 def summarise(episodes: list[Episode]) -> dict[str, Any]:
