@@ -37,7 +37,14 @@ class Motion(Protocol):
         """Why it faulted or was cancelled; empty otherwise."""
         ...
 
-    def cancel(self) -> None: ...
+    def wait(self, timeout_s: float) -> MotionStatus:
+        """Block until the motion ends or ``timeout_s`` passes; the status then. For
+        scripts and bring-up: the task polls ``status`` instead, so it never blocks."""
+        ...
+
+    def cancel(self) -> None:
+        """Stop the motion: an arm comes to rest within its limits, a gripper stays put."""
+        ...
 
 
 @dataclass(frozen=True)

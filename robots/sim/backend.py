@@ -46,8 +46,16 @@ the side between them."""
 class SimMotion:
     """A motion in simulated time: it ends when the world's clock passes its end."""
 
+    world: SimWorld
     status: MotionStatus = MotionStatus.RUNNING
     message: str = ""
+
+    def wait(self, timeout_s: float) -> MotionStatus:
+        """Let simulated time pass until the motion ends or ``timeout_s`` has gone by."""
+        end = self.world.time_s + timeout_s
+        while self.status is MotionStatus.RUNNING and self.world.time_s < end:
+            self.world.advance(min(0.01, end - self.world.time_s))
+        return self.status
 
     def cancel(self) -> None:
         if self.status is MotionStatus.RUNNING:
@@ -241,7 +249,7 @@ class SimWorld:
     def execute(self, arm: ArmName, trajectory: ArmTrajectory) -> SimMotion:
         if arm in self._motions:
             raise HardwareError(f"{arm} arm is already executing a trajectory")
-        motion = SimMotion()
+        motion = SimMotion(self)
         stop = "arm_stop" in self.faults.strike("trajectory", arm)
         slipping = self.faults.strike("motion").get("slip")
         slip = None if slipping is None else slipping.arm or self.config.hold.arm
@@ -255,7 +263,7 @@ class SimWorld:
         self.qd[self.cell.arms[arm].q_indices] = 0.0
 
     def gripper(self, arm: ArmName, closing: bool) -> SimMotion:
-        motion = SimMotion()
+        motion = SimMotion(self)
         if not closing:
             self.cloth.open(arm)
         self._grippers[arm] = (self.time_s + GRIPPER_S, motion, closing)

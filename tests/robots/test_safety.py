@@ -20,8 +20,11 @@ class _Done:
     status: MotionStatus = MotionStatus.SUCCEEDED
     message: str = ""
 
+    def wait(self, timeout_s: float) -> MotionStatus:
+        return self.status
+
     def cancel(self) -> None:
-        pass
+        self.status = MotionStatus.CANCELLED
 
 
 @dataclass

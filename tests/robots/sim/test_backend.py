@@ -115,11 +115,27 @@ def test_an_arm_that_stops_midway_faults_and_stays_put(
     _, devices = small_world(config, planner, faults=[FaultConfig(kind="arm_stop", arm="right")])
     trajectory = _move(cell, devices, 0.3)
     motion = devices.arms["right"].execute(trajectory)
-    devices.clock.sleep(trajectory.duration_s + 0.5)
-    assert motion.status is MotionStatus.FAULTED
+    assert motion.wait(trajectory.duration_s + 0.5) is MotionStatus.FAULTED
     assert "protective stop" in motion.message
     position = devices.arms["right"].joint_state().position
     assert 0.05 < np.max(np.abs(position - trajectory.start)) < 0.25
+
+
+def test_a_motion_can_be_waited_on_with_a_timeout_or_cancelled(
+    config: CellConfig, planner: GraspPlanner, cell: CellModel
+) -> None:
+    _, devices = small_world(config, planner)
+    trajectory = _move(cell, devices, 0.2)
+    motion = devices.arms["right"].execute(trajectory)
+    assert motion.wait(trajectory.duration_s / 3) is MotionStatus.RUNNING
+    motion.cancel()
+    devices.clock.sleep(0.01)
+    assert motion.status is MotionStatus.CANCELLED
+    stopped_at = devices.arms["right"].joint_state().position
+    devices.clock.sleep(0.5)
+    np.testing.assert_array_equal(devices.arms["right"].joint_state().position, stopped_at)
+    again = devices.arms["right"].execute(_move(cell, devices, 0.1))
+    assert again.wait(10.0) is MotionStatus.SUCCEEDED
 
 
 def test_the_towel_slips_out_of_the_holding_gripper(
