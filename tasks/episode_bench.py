@@ -11,8 +11,10 @@ often the robot's belief was wrong is reported beside it.
 from __future__ import annotations
 
 import statistics
+import sys
 import time
 from collections import Counter
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -69,7 +71,10 @@ def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
     )
 
 
-def _run(job: tuple[CellConfig, int, Strategy]) -> Episode:
+_Job = tuple[CellConfig, int, Strategy]
+
+
+def _run(job: _Job) -> Episode:
     """One episode; a crash is recorded as that episode's result (and counts as a failure)
     rather than losing the rest of a long run."""
     try:
@@ -77,6 +82,19 @@ def _run(job: tuple[CellConfig, int, Strategy]) -> Episode:
     except Exception as error:  # reported per episode, with its message
         _, seed, strategy = job
         return Episode(seed, strategy.value, "error", False, False, 0, 0.0, 0.0, repr(error))
+
+
+class _InProcess:
+    """``map`` in this process, for one job: same interface as the pool."""
+
+    def __enter__(self) -> _InProcess:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        return None
+
+    def map(self, function: Callable[[_Job], Episode], work: list[_Job]) -> Iterator[Episode]:
+        return map(function, work)
 
 
 def summarise(episodes: list[Episode]) -> dict[str, Any]:
@@ -93,11 +111,17 @@ def summarise(episodes: list[Episode]) -> dict[str, Any]:
 
 def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -> dict[str, Any]:
     work = [(config, s, strategy) for strategy in Strategy for s in range(seed, seed + count)]
-    if jobs > 1:
-        with ProcessPoolExecutor(jobs) as pool:
-            episodes = list(pool.map(_run, work))
-    else:
-        episodes = [_run(job) for job in work]
+    episodes: list[Episode] = []
+    with ProcessPoolExecutor(jobs) if jobs > 1 else _InProcess() as pool:
+        for episode in pool.map(_run, work):
+            episodes.append(episode)
+            print(
+                f"[{len(episodes)}/{len(work)}] seed {episode.seed} {episode.strategy}: "
+                f"{episode.result}, {'unfolded' if episode.unfolded else 'not unfolded'}, "
+                f"{episode.regrasps} regrasps, {episode.wall_s:.0f} s",
+                file=sys.stderr,
+                flush=True,
+            )
     ours = [e for e in episodes if e.strategy == Strategy.TOPOLOGY.value]
     baseline = [e for e in episodes if e.strategy == Strategy.LOWEST_POINT.value]
     return {
@@ -112,8 +136,10 @@ def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) 
                 "ours": a.result,
                 "unfolded": a.unfolded,
                 "regrasps": a.regrasps,
+                "reason": a.reason,
                 "baseline": b.result,
                 "baseline_unfolded": b.unfolded,
+                "baseline_reason": b.reason,
             }
             for a, b in zip(ours, baseline, strict=True)
         ],

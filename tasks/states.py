@@ -43,7 +43,7 @@ TERMINAL = frozenset({State.DONE, State.NOT_UNFOLDED, State.ABORTED})
 TRANSITIONS: dict[State, frozenset[State]] = {
     State.START: frozenset({State.CAPTURE, State.ABORTED}),
     State.CAPTURE: frozenset({State.INFER, State.CAPTURE, State.ABORTED}),
-    State.INFER: frozenset({State.PLAN, State.CAPTURE, State.ABORTED}),
+    State.INFER: frozenset({State.PLAN, State.CAPTURE, State.NOT_UNFOLDED, State.ABORTED}),
     State.PLAN: frozenset({State.REACH, State.NOT_UNFOLDED, State.ABORTED}),
     State.REACH: frozenset({State.CLOSE, State.ABORTED}),
     State.CLOSE: frozenset({State.RETREAT, State.ABORTED}),
