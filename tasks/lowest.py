@@ -3,37 +3,70 @@
 Hanging from any point, a towel's lowest point is a corner or close to one
 (Osawa et al. 2007; Cusumano-Towner et al. 2011): gravity draws the farthest
 cloth down. Both the corner acquisition and the baseline strategy use it.
+
+It is taken from the point cloud, not from perception's segmentation: what
+the camera sees in a slab around the gripper, below it, off the floor and the
+table, is the towel. A segmentation that splits the towel at a sensor
+dropout would put the lowest point too high; the slab does not depend on it.
 """
 
 from __future__ import annotations
 
 import numpy as np
+from unfold_towel.configs.cell import TableConfig
 from unfold_towel.errors import PerceptionError
 from unfold_towel.frame import DepthFrame
-from unfold_towel.geometry import FloatArray
-from unfold_towel.perception.params import PerceptionParams
-from unfold_towel.perception.segmentation import segment_towel, validate_frame
+from unfold_towel.geometry import FloatArray, invert_pose, transform_points
 
-SLAB_M = 0.35
+SLAB_DEPTH_M = 0.35
+"""How far the towel reaches towards or away from the camera around the gripper."""
+SLAB_SIDE_M = 0.7
+"""How far it reaches sideways: more than a 0.9 m towel's half diagonal."""
+BELOW_GRIPPER_M = 0.05
+"""Points closer below the grasp than this are the fingers."""
+OFF_SURFACE_M = 0.03
 LOWEST_BAND_M = 0.02
 """Points this close to the lowest one are averaged, so one noisy pixel cannot pick it."""
+MIN_BAND_POINTS = 5
 
 
 def lowest_towel_point(
-    frame: DepthFrame, grasp_pixel: tuple[float, float], grasp_point_camera_m: FloatArray
+    frame: DepthFrame, grasp_point_camera_m: FloatArray, table: TableConfig
 ) -> FloatArray:
-    """The towel's lowest visible point along gravity, in the optical frame."""
-    validate_frame(frame, grasp_pixel)
-    segmentation = segment_towel(frame, grasp_pixel, grasp_point_camera_m, PerceptionParams())
-    # Holes filled into the mask have no reading; only measured points can be lowest.
-    points = frame.points_camera_m()[segmentation.mask & (frame.depth_m > 0)]
-    # A hanging towel spreads little in depth around its grasp point; what lies farther
-    # (a table face the mask ran into) is not towel.
-    points = points[np.abs(points[:, 2] - grasp_point_camera_m[2]) <= SLAB_M]
-    if len(points) == 0:
+    """The lowest towel point in view, in the optical frame."""
+    valid = frame.depth_m > 0
+    if not valid.any():
+        raise PerceptionError("depth image is empty: no pixel has a reading")
+    points_camera = frame.points_camera_m()[valid]
+    points = transform_points(frame.camera_in_base, points_camera)
+    grasp = transform_points(frame.camera_in_base, grasp_point_camera_m)[0]
+    view = frame.camera_in_base[:3, 3] - grasp
+    view[2] = 0.0
+    view /= max(float(np.linalg.norm(view)), 1e-9)
+    side = np.array([-view[1], view[0], 0.0])
+    offset = points - grasp
+    (x0, x1), (y0, y1) = table.x_range_m, table.y_range_m
+    on_table = (
+        (points[:, 0] >= x0 - OFF_SURFACE_M)
+        & (points[:, 0] <= x1 + OFF_SURFACE_M)
+        & (points[:, 1] >= y0 - OFF_SURFACE_M)
+        & (points[:, 1] <= y1 + OFF_SURFACE_M)
+        & (points[:, 2] <= table.height_m + OFF_SURFACE_M)
+    )
+    towel = (
+        (np.abs(offset @ view) <= SLAB_DEPTH_M)
+        & (np.abs(offset @ side) <= SLAB_SIDE_M)
+        & (offset[:, 2] < -BELOW_GRIPPER_M)
+        & (points[:, 2] > OFF_SURFACE_M)
+        & ~on_table
+    )
+    if np.count_nonzero(towel) < MIN_BAND_POINTS:
         raise PerceptionError("no towel in view below the gripper")
-    down = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
-    height = points @ down
-    low = points[height >= height.max() - LOWEST_BAND_M]
-    result: FloatArray = np.median(low, axis=0)
+    z = points[towel, 2]
+    band = points[towel][z <= z.min() + LOWEST_BAND_M]
+    if len(band) < MIN_BAND_POINTS:  # a few stray pixels: take the lowest dense level
+        order = np.sort(z)
+        band = points[towel][z <= order[MIN_BAND_POINTS - 1] + LOWEST_BAND_M]
+    lowest = np.median(band, axis=0)
+    result: FloatArray = transform_points(invert_pose(frame.camera_in_base), lowest)[0]
     return result

@@ -7,7 +7,9 @@ grippers, so the rest of it hangs free) and VIEW (a frame of it), then
 RELEASE, RETURN and back to CAPTURE as a regrasp. A grasp of the lowest point
 (the corner acquisition, or a regrasp when nothing near a corner is reachable)
 goes HANDOVER (the other gripper lets go), RETURN (that arm home) and PRESENT
-(the new holder lifts the towel to the hold pose).
+(the new holder lifts the towel to the hold pose). When no target is within the
+free arm's reach, TURN first: the holder's wrist turns the towel half a revolution
+about the vertical, bringing the far side to the free arm, and the step starts over.
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ class State(Enum):
     RETREAT = "retreat"
     CHECK = "check"
     HANDOVER = "handover"
+    TURN = "turn"
     TAUT = "taut"
     VIEW = "view"
     PRESENT = "present"
@@ -44,7 +47,8 @@ TRANSITIONS: dict[State, frozenset[State]] = {
     State.START: frozenset({State.CAPTURE, State.ABORTED}),
     State.CAPTURE: frozenset({State.INFER, State.CAPTURE, State.ABORTED}),
     State.INFER: frozenset({State.PLAN, State.CAPTURE, State.NOT_UNFOLDED, State.ABORTED}),
-    State.PLAN: frozenset({State.REACH, State.NOT_UNFOLDED, State.ABORTED}),
+    State.PLAN: frozenset({State.REACH, State.TURN, State.NOT_UNFOLDED, State.ABORTED}),
+    State.TURN: frozenset({State.CAPTURE, State.ABORTED}),
     State.REACH: frozenset({State.CLOSE, State.ABORTED}),
     State.CLOSE: frozenset({State.RETREAT, State.ABORTED}),
     State.RETREAT: frozenset({State.CHECK, State.ABORTED}),

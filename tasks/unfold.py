@@ -31,7 +31,7 @@ from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.infer import Inference, infer
 from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
-from unfold_towel.tasks.spread import check_spread, spread_poses
+from unfold_towel.tasks.spread import check_spread, lateral_axis, spread_poses
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.topology.grasp import ranked_targets
 
@@ -76,6 +76,8 @@ class UnfoldTask:
         self.steps: list[StepRecord] = []
         self.regrasps = 0
         self.grasps = 0
+        self._turned_for = -1
+        """The step index whose frame already shows the towel turned."""
         self.capture_failures = 0
         self.fault = False
         self.reason = ""
@@ -103,6 +105,7 @@ class UnfoldTask:
             State.RETREAT: self._retreat_state,
             State.CHECK: self._check,
             State.HANDOVER: self._handover,
+            State.TURN: self._turn,
             State.TAUT: self._taut,
             State.VIEW: self._view,
             State.PRESENT: self._present,
@@ -169,6 +172,7 @@ class UnfoldTask:
             State.TAUT,
             State.RETURN,
             State.PRESENT,
+            State.TURN,
         ):
             return self._deadline + task.motion_timeout_margin_s + task.settle_s
         if self.state in (State.CLOSE, State.RELEASE, State.HANDOVER):
@@ -273,7 +277,7 @@ class UnfoldTask:
         assert step.frame is not None
         assert step.grasp_point is not None
         frame = step.frame
-        lowest = lowest_towel_point(frame, step.grasp_pixel, step.grasp_point)
+        lowest = lowest_towel_point(frame, step.grasp_point, self.config.table)
         point = transform_points(frame.camera_in_base, lowest)[0]
         return Candidate(point, None, None, None, "lowest point", handover=True)
 
@@ -323,7 +327,12 @@ class UnfoldTask:
                     f"{to_grasp.duration_s:.1f} s"
                 )
         last = errors[-1] if errors else "no candidate"
-        tried_lowest = step.candidates and step.candidates[-1].handover
+        tried_lowest = bool(step.candidates) and step.candidates[-1].handover
+        if self._turned_for != step.index and not tried_lowest:
+            # Out of reach on this side: turn the far side of the towel to the free arm.
+            # The next step sees the towel turned and must not turn it back.
+            self._turned_for = step.index + 1
+            return self._start_turn(last)
         if self.phase == "unfold" and not tried_lowest and self.regrasps < self.max_regrasps:
             # Nothing near a corner is reachable: hang the towel from its opposite corner
             # instead, so that what is hidden at the present grasp point hangs open.
@@ -337,6 +346,38 @@ class UnfoldTask:
             return None
         step.outcome = "no reachable grasp"
         return State.NOT_UNFOLDED, f"no reachable grasp among the candidates (last: {last})"
+
+    def _start_turn(self, why: str) -> tuple[State, str]:
+        """Turn the holder's last joint (about the vertical for a downward TCP) by half a
+        revolution, the way that stays nearer the middle of its range."""
+        chain = self.model.arms[self.holder]
+        q = self._q_cell()
+        start = q[chain.q_indices]
+        options = []
+        for sign in (1.0, -1.0):
+            goal = start.copy()
+            goal[-1] += sign * np.pi
+            if chain.within_limits(goal):
+                options.append(goal)
+        if not options:
+            return State.NOT_UNFOLDED, f"no reachable grasp, and the wrist cannot turn ({why})"
+        goal = min(options, key=lambda g: abs(float(g[-1])))
+        trajectory = self.planner.plan_move(self.holder, goal, q, "turn")
+        self._motion = self.cell.arms[self.holder].execute(trajectory)
+        self._deadline = trajectory.duration_s
+        self._settle_until = -1.0
+        return State.TURN, f"no target within reach (last: {why}); turning the towel"
+
+    def _turn(self) -> tuple[State, str] | None:
+        assert self._motion is not None
+        if self._settle_until < 0:
+            result = self._wait(State.CAPTURE, "turn")
+            if result is None or result[0] is State.ABORTED:
+                return result
+            self._settle_until = self.cell.clock.now() + self.task.settle_s
+        if self.cell.clock.now() < self._settle_until:
+            return None
+        return State.CAPTURE, "towel turned half a revolution and settled"
 
     def _approaches(self, point: FloatArray) -> list[FloatArray]:
         """Approach directions to try, from behind the towel towards the camera first."""
@@ -408,18 +449,22 @@ class UnfoldTask:
         free_base = self.model.frame_pose(q, self.config.arms[self.free].base_link)[:3, 3]
         camera = np.asarray(self.config.camera.pose_in_base.xyz)
         errors: list[str] = []
-        for fraction in fractions:
-            distance = fraction * length_m
-            for target in spread_poses(holder_tcp, free_tcp, free_base, camera, distance):
-                try:
-                    trajectory = self.planner.plan_to_pose(self.free, target, q, state.value)
-                except PlanningError as error:
-                    errors.append(str(error))
-                    continue
-                self._motion = self.cell.arms[self.free].execute(trajectory)
-                self._deadline = trajectory.duration_s
-                what = "believed corner; spreading" if state is State.SPREAD else "drawing taut"
-                return state, f"{what} to {distance:.2f} m"
+        options = [
+            (plan, fraction, target)
+            for plan in (self.planner.plan_to_pose, self.planner.plan_to_pose_via_home)
+            for fraction in fractions
+            for target in spread_poses(holder_tcp, free_tcp, free_base, camera, fraction * length_m)
+        ]
+        for plan, fraction, target in options:
+            try:
+                trajectory = plan(self.free, target, q, state.value)
+            except PlanningError as error:
+                errors.append(str(error))
+                continue
+            self._motion = self.cell.arms[self.free].execute(trajectory)
+            self._deadline = trajectory.duration_s
+            what = "believed corner; spreading" if state is State.SPREAD else "drawing taut"
+            return state, f"{what} to {fraction * length_m:.2f} m"
         self._after_return = State.CAPTURE
         self._start_release()
         return State.RELEASE, f"cannot {state.value}: {errors[-1]}; release and regrasp"
@@ -446,22 +491,26 @@ class UnfoldTask:
         return State.RELEASE, "side drawn taut and seen; release and regrasp"
 
     def _present_trajectory(self) -> ArmTrajectory:
-        """The new holder to the hold pose, or beside it on its own side, pointing down or
-        tilted: an arm that took over the towel may not reach the other arm's pose."""
+        """The new holder to the hold pose, or beside it on its own side; pointing down,
+        tilted, or towards the camera; straight there or through its home configuration:
+        an arm that took over the towel low down may not reach the other arm's pose
+        directly."""
         hold = self.config.hold.tcp_in_base.matrix
         q = self._q_cell()
         base = self.model.frame_pose(q, self.config.arms[self.holder].base_link)[:3, 3]
-        side = base - hold[:3, 3]
-        side[2] = 0.0
-        side /= max(float(np.linalg.norm(side)), 1e-9)
+        camera = np.asarray(self.config.camera.pose_in_base.xyz)
+        lateral = lateral_axis(hold[:3, 3], camera)
+        own_side = lateral if (base - hold[:3, 3]) @ lateral >= 0 else -lateral
+        towards = np.cross(np.array([0.0, 0.0, 1.0]), lateral)
         failure: PlanningError | None = None
-        for shift in (0.0, 0.1, 0.2):
-            for approach in (hold[:3, 2], np.array([0.0, 0.0, -1.0]) + 0.5 * side):
-                pose = GraspPose(hold[:3, 3] + shift * side, approach)
-                try:
-                    return self.planner.plan_to_pose(self.holder, pose, q, "present")
-                except PlanningError as error:
-                    failure = error
+        for plan in (self.planner.plan_to_pose, self.planner.plan_to_pose_via_home):
+            for shift in (0.0, 0.1, 0.2):
+                for approach in (hold[:3, 2], np.array([0.0, 0.0, -1.0]) + 0.5 * own_side, towards):
+                    pose = GraspPose(hold[:3, 3] + shift * own_side, approach)
+                    try:
+                        return plan(self.holder, pose, q, "present")
+                    except PlanningError as error:
+                        failure = error
         assert failure is not None
         raise failure
 
