@@ -6,8 +6,9 @@ cloth down. Both the corner acquisition and the baseline strategy use it.
 
 It is taken from the point cloud, not from perception's segmentation: what
 the camera sees in a slab around the gripper, below it, off the floor and the
-table, is the towel. A segmentation that splits the towel at a sensor
-dropout would put the lowest point too high; the slab does not depend on it.
+table, and away from the free gripper, is the towel. A segmentation that
+splits the towel at a sensor dropout would put the lowest point too high; the
+slab does not depend on it.
 """
 
 from __future__ import annotations
@@ -28,12 +29,19 @@ OFF_SURFACE_M = 0.03
 LOWEST_BAND_M = 0.02
 """Points this close to the lowest one are averaged, so one noisy pixel cannot pick it."""
 MIN_BAND_POINTS = 5
+GRIPPER_KEEP_OUT_M = 0.12
+"""Around each keep-out point: the gripper's body and fingers."""
 
 
 def lowest_towel_point(
-    frame: DepthFrame, grasp_point_camera_m: FloatArray, table: TableConfig
+    frame: DepthFrame,
+    grasp_point_camera_m: FloatArray,
+    table: TableConfig,
+    keep_out_in_base: FloatArray,
 ) -> FloatArray:
-    """The lowest towel point in view, in the optical frame."""
+    """The lowest towel point in view, in the optical frame. ``keep_out_in_base`` (k, 3):
+    points of the free gripper (its TCP and flange, from forward kinematics), whose
+    fingers may hang in the slab lower than a short towel."""
     valid = frame.depth_m > 0
     if not valid.any():
         raise PerceptionError("depth image is empty: no pixel has a reading")
@@ -60,6 +68,8 @@ def lowest_towel_point(
         & (points[:, 2] > OFF_SURFACE_M)
         & ~on_table
     )
+    for point in np.asarray(keep_out_in_base, dtype=np.float64).reshape(-1, 3):
+        towel &= np.linalg.norm(points - point, axis=1) > GRIPPER_KEEP_OUT_M
     if np.count_nonzero(towel) < MIN_BAND_POINTS:
         raise PerceptionError("no towel in view below the gripper")
     z = points[towel, 2]

@@ -277,7 +277,12 @@ class UnfoldTask:
         assert step.frame is not None
         assert step.grasp_point is not None
         frame = step.frame
-        lowest = lowest_towel_point(frame, step.grasp_point, self.config.table)
+        q = self._q_cell()
+        flange = self.config.arms[self.free].flange_link
+        keep_out = np.array(
+            [self.model.tcp_pose(q, self.free)[:3, 3], self.model.frame_pose(q, flange)[:3, 3]]
+        )
+        lowest = lowest_towel_point(frame, step.grasp_point, self.config.table, keep_out)
         point = transform_points(frame.camera_in_base, lowest)[0]
         return Candidate(point, None, None, None, "lowest point", handover=True)
 
