@@ -13,11 +13,29 @@ from pathlib import Path
 from typing import Annotated, Any, Literal, get_args, get_origin
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import (
+    AfterValidator,
+    BaseModel,
+    ConfigDict,
+    Field,
+    ValidationError,
+    field_validator,
+    model_validator,
+)
 from unfold_towel.errors import ConfigError
 from unfold_towel.geometry import CameraIntrinsics, HomogeneousMatrix, pose_from_xyz_rpy
 
 ArmName = Literal["left", "right"]
+
+
+def _ordered(value: tuple[float, float]) -> tuple[float, float]:
+    if value[0] >= value[1]:
+        raise ValueError(f"expected [min, max] with min < max, got {list(value)}")
+    return value
+
+
+Range = Annotated[tuple[float, float], AfterValidator(_ordered)]
+"""[min, max] in metres along one axis of the base frame."""
 Vec3 = tuple[float, float, float]
 PositiveFloat = Annotated[float, Field(gt=0.0, allow_inf_nan=False)]
 NonNegativeFloat = Annotated[float, Field(ge=0.0, allow_inf_nan=False)]
@@ -196,15 +214,8 @@ class TableConfig(_Strict):
     """The table top: a horizontal rectangle at ``height_m``, solid down to the floor."""
 
     height_m: NonNegativeFloat
-    x_range_m: tuple[float, float]
-    y_range_m: tuple[float, float]
-
-    @field_validator("x_range_m", "y_range_m")
-    @classmethod
-    def _ordered(cls, value: tuple[float, float]) -> tuple[float, float]:
-        if value[0] >= value[1]:
-            raise ValueError(f"expected [min, max] with min < max, got {list(value)}")
-        return value
+    x_range_m: Range
+    y_range_m: Range
 
 
 class PlanningConfig(_Strict):
@@ -226,16 +237,9 @@ class PlanningConfig(_Strict):
 class WorkspaceConfig(_Strict):
     """The box in the base frame that every TCP must stay inside, on every trajectory."""
 
-    x_range_m: tuple[float, float]
-    y_range_m: tuple[float, float]
-    z_range_m: tuple[float, float]
-
-    @field_validator("x_range_m", "y_range_m", "z_range_m")
-    @classmethod
-    def _ordered(cls, value: tuple[float, float]) -> tuple[float, float]:
-        if value[0] >= value[1]:
-            raise ValueError(f"expected [min, max] with min < max, got {list(value)}")
-        return value
+    x_range_m: Range
+    y_range_m: Range
+    z_range_m: Range
 
 
 class SafetyConfig(_Strict):

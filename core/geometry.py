@@ -123,6 +123,15 @@ class CameraIntrinsics:
         return np.stack([x, y, z], axis=1)
 
 
+def view_axes(point: npt.ArrayLike, camera_xyz: npt.ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Horizontal unit vectors at ``point`` (z-up base frame): towards the camera, and
+    across its view (that turned a quarter left about +z)."""
+    towards = np.asarray(camera_xyz, dtype=np.float64) - np.asarray(point, dtype=np.float64)
+    towards[2] = 0.0
+    towards /= max(float(np.linalg.norm(towards)), 1e-9)
+    return towards, np.array([-towards[1], towards[0], 0.0])
+
+
 def point_segment_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
     """Distance from 2-D point p to segment ab, in plain floats: feature code calls it
     thousands of times per frame on 2-vectors, where numpy's overhead dominates."""

@@ -14,7 +14,6 @@ import statistics
 import sys
 import time
 from collections import Counter
-from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from typing import Any
@@ -84,19 +83,6 @@ def _run(job: _Job) -> Episode:
         return Episode(seed, strategy.value, "error", False, False, 0, 0.0, 0.0, repr(error))
 
 
-class _InProcess:
-    """``map`` in this process, for one job: same interface as the pool."""
-
-    def __enter__(self) -> _InProcess:
-        return self
-
-    def __exit__(self, *_: object) -> None:
-        return None
-
-    def map(self, function: Callable[[_Job], Episode], work: list[_Job]) -> Iterator[Episode]:
-        return map(function, work)
-
-
 def summarise(episodes: list[Episode]) -> dict[str, Any]:
     return {
         "success_rate": round(sum(e.unfolded for e in episodes) / len(episodes), 4),
@@ -112,7 +98,7 @@ def summarise(episodes: list[Episode]) -> dict[str, Any]:
 def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -> dict[str, Any]:
     work = [(config, s, strategy) for strategy in Strategy for s in range(seed, seed + count)]
     episodes: list[Episode] = []
-    with ProcessPoolExecutor(jobs) if jobs > 1 else _InProcess() as pool:
+    with ProcessPoolExecutor(jobs) as pool:
         for episode in pool.map(_run, work):
             episodes.append(episode)
             print(

@@ -17,7 +17,7 @@ import numpy as np
 from unfold_towel.configs.cell import TableConfig
 from unfold_towel.errors import PerceptionError
 from unfold_towel.frame import DepthFrame
-from unfold_towel.geometry import FloatArray, invert_pose, transform_points
+from unfold_towel.geometry import FloatArray, invert_pose, transform_points, view_axes
 
 SLAB_DEPTH_M = 0.35
 """How far the towel reaches towards or away from the camera around the gripper."""
@@ -48,10 +48,7 @@ def lowest_towel_point(
     points_camera = frame.points_camera_m()[valid]
     points = transform_points(frame.camera_in_base, points_camera)
     grasp = transform_points(frame.camera_in_base, grasp_point_camera_m)[0]
-    view = frame.camera_in_base[:3, 3] - grasp
-    view[2] = 0.0
-    view /= max(float(np.linalg.norm(view)), 1e-9)
-    side = np.array([-view[1], view[0], 0.0])
+    view, side = view_axes(grasp, frame.camera_in_base[:3, 3])
     offset = points - grasp
     (x0, x1), (y0, y1) = table.x_range_m, table.y_range_m
     on_table = (

@@ -13,15 +13,13 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-import cv2
 import numpy as np
 import yaml
 from unfold_towel.arms.grasp_plan import GraspPlan
 from unfold_towel.errors import ConfigError
-from unfold_towel.frame import DepthFrame
 from unfold_towel.perception.debug_image import draw_features
-from unfold_towel.robots.sim.dataset import camera_dict
-from unfold_towel.tasks.outputs import OutputError
+from unfold_towel.robots.sim.dataset import camera_dict, depth_millimetres
+from unfold_towel.tasks.outputs import png_bytes
 from unfold_towel.tasks.records import Outcome, StepRecord, summary
 from unfold_towel.topology.debug_image import draw_topology
 
@@ -61,16 +59,17 @@ def _write_step(folder: Path, step: StepRecord) -> None:
         ("spread", step.spread_frame),
     ):
         if frame is not None:
-            _depth_png(folder / f"{name}.png", frame)
+            (folder / f"{name}.png").write_bytes(png_bytes(depth_millimetres(frame)))
     if step.frame is not None:
         (folder / "camera.yaml").write_text(
             yaml.safe_dump(camera_dict(step.frame), sort_keys=False)
         )
     if step.inference is not None and step.frame is not None:
         inference = step.inference
-        _imwrite(folder / "perception.png", draw_features(step.frame.depth_m, inference.features))
+        features = draw_features(step.frame.depth_m, inference.features)
+        (folder / "perception.png").write_bytes(png_bytes(features))
         picture = draw_topology(step.frame.depth_m, inference.result, inference.towel_xy_m)
-        _imwrite(folder / "topology.png", picture)
+        (folder / "topology.png").write_bytes(png_bytes(picture))
         (folder / "inference.json").write_text(json.dumps(inference.result.to_dict(), indent=1))
     if step.plan is not None:
         (folder / "plan.json").write_text(json.dumps(_plan_dict(step.plan), indent=1))
@@ -116,13 +115,3 @@ def _plan_dict(plan: GraspPlan) -> dict[str, Any]:
         },
         "stage_ms": plan.stage_ms,
     }
-
-
-def _depth_png(path: Path, frame: DepthFrame) -> None:
-    millimetres = np.clip(np.round(frame.depth_m.astype(np.float64) * 1000.0), 0, 65535)
-    _imwrite(path, millimetres.astype(np.uint16))
-
-
-def _imwrite(path: Path, image: np.ndarray) -> None:
-    if not cv2.imwrite(str(path), image):
-        raise OutputError(f"cannot write {path}")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 from unfold_towel.arms.ik import GraspPose
 from unfold_towel.frame import DepthFrame
-from unfold_towel.geometry import FloatArray, HomogeneousMatrix, transform_points
+from unfold_towel.geometry import FloatArray, HomogeneousMatrix, transform_points, view_axes
 
 MIN_APART_FRACTION = 0.8
 TOP_BIN_M = 0.02
@@ -37,14 +37,6 @@ class SpreadCheck:
     outside_fraction: float
 
 
-def lateral_axis(point: FloatArray, camera_xyz: FloatArray) -> FloatArray:
-    """The horizontal direction across the camera's view at ``point``."""
-    towards = np.asarray(camera_xyz, dtype=np.float64) - point
-    towards[2] = 0.0
-    towards /= np.linalg.norm(towards)
-    return np.array([-towards[1], towards[0], 0.0])
-
-
 def spread_poses(
     holder_tcp: HomogeneousMatrix,
     free_tcp: HomogeneousMatrix,
@@ -56,14 +48,14 @@ def spread_poses(
     side (``free_base``): keeping its orientation first (the cloth in its fingers is not
     twisted), then pointing down, then pointing outwards, for an arm that cannot keep it."""
     holder = holder_tcp[:3, 3]
-    lateral = lateral_axis(holder, camera_xyz)
+    towards, lateral = view_axes(holder, camera_xyz)
     side = 1.0 if (free_base - holder) @ lateral >= 0.0 else -1.0
     position = holder + side * distance_m * lateral
-    towards = np.cross(np.array([0.0, 0.0, 1.0]), lateral)
+    # Fingers closing along the viewing axis, across the towel's plane.
     return [
         GraspPose(position, free_tcp[:3, 2], free_tcp[:3, 1]),
-        GraspPose(position, np.array([0.0, 0.0, -1.0]), towards),
-        GraspPose(position, side * lateral, towards),
+        GraspPose(position, np.array([0.0, 0.0, -1.0]), -towards),
+        GraspPose(position, side * lateral, -towards),
     ]
 
 
@@ -88,8 +80,7 @@ def check_spread(
             0.0,
         )
     camera_xyz = frame.camera_in_base[:3, 3]
-    lateral = lateral_axis((a + b) / 2, camera_xyz)
-    towards = np.cross(np.array([0.0, 0.0, 1.0]), lateral)
+    towards, lateral = view_axes((a + b) / 2, camera_xyz)
     valid = frame.depth_m > 0
     points = transform_points(frame.camera_in_base, frame.points_camera_m()[valid])
     s_a, s_b = sorted((float(a @ lateral), float(b @ lateral)))

@@ -25,13 +25,13 @@ from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName, CellConfig
 from unfold_towel.errors import HardwareError, PerceptionError, SafetyError, TopologyError
 from unfold_towel.frame import DepthFrame
-from unfold_towel.geometry import FloatArray, transform_points
+from unfold_towel.geometry import FloatArray, transform_points, view_axes
 from unfold_towel.robots.interface import Cell, Motion, MotionStatus
 from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.infer import Inference, infer
 from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
-from unfold_towel.tasks.spread import check_spread, lateral_axis, spread_poses
+from unfold_towel.tasks.spread import check_spread, spread_poses
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.topology.grasp import ranked_targets
 
@@ -199,6 +199,18 @@ class UnfoldTask:
             return done, f"{what} done"
         self.fault = True
         return State.ABORTED, f"{what} {status.value}: {self._motion.message}"
+
+    def _motion_settled(self, what: str) -> tuple[bool, tuple[State, str] | None]:
+        """Whether the running motion has ended and the cloth has had ``task.settle_s`` to
+        come to rest since, and the abort if the motion failed. ``_settle_until < 0``
+        marks a motion still to finish: starting a motion sets it so."""
+        assert self._motion is not None
+        if self._settle_until < 0:
+            result = self._wait(State.CAPTURE, what)
+            if result is None or result[0] is State.ABORTED:
+                return False, result
+            self._settle_until = self.cell.clock.now() + self.task.settle_s
+        return self.cell.clock.now() >= self._settle_until, None
 
     def _q_cell(self) -> FloatArray:
         q = self.model.home()
@@ -374,23 +386,14 @@ class UnfoldTask:
         return State.TURN, f"no target within reach (last: {why}); turning the towel"
 
     def _turn(self) -> tuple[State, str] | None:
-        assert self._motion is not None
-        if self._settle_until < 0:
-            result = self._wait(State.CAPTURE, "turn")
-            if result is None or result[0] is State.ABORTED:
-                return result
-            self._settle_until = self.cell.clock.now() + self.task.settle_s
-        if self.cell.clock.now() < self._settle_until:
-            return None
+        settled, abort = self._motion_settled("turn")
+        if not settled:
+            return abort
         return State.CAPTURE, "towel turned half a revolution and settled"
 
     def _approaches(self, point: FloatArray) -> list[FloatArray]:
         """Approach directions to try, from behind the towel towards the camera first."""
-        camera = np.asarray(self.config.camera.pose_in_base.xyz)
-        towards = camera - point
-        towards[2] = 0.0
-        towards /= np.linalg.norm(towards)
-        lateral = np.array([-towards[1], towards[0], 0.0])
+        towards, lateral = view_axes(point, self.config.camera.pose_in_base.xyz)
         down = np.array([0.0, 0.0, -1.0])
         raw = [towards, towards + 0.6 * lateral, towards - 0.6 * lateral, towards + 0.6 * down]
         raw += [lateral, -lateral, down]
@@ -497,20 +500,21 @@ class UnfoldTask:
 
     def _present_trajectory(self) -> ArmTrajectory:
         """The new holder to the hold pose, or beside it on its own side; pointing down,
-        tilted, or towards the camera; straight there or through its home configuration:
+        tilted, or level pointing back at the stand; straight there or through its home
+        configuration:
         an arm that took over the towel low down may not reach the other arm's pose
         directly."""
         hold = self.config.hold.tcp_in_base.matrix
         q = self._q_cell()
         base = self.model.frame_pose(q, self.config.arms[self.holder].base_link)[:3, 3]
         camera = np.asarray(self.config.camera.pose_in_base.xyz)
-        lateral = lateral_axis(hold[:3, 3], camera)
+        towards, lateral = view_axes(hold[:3, 3], camera)
         own_side = lateral if (base - hold[:3, 3]) @ lateral >= 0 else -lateral
-        towards = np.cross(np.array([0.0, 0.0, 1.0]), lateral)
+        back = -towards  # the TCP pointing back at the stand, the fingers level
         failure: PlanningError | None = None
         for plan in (self.planner.plan_to_pose, self.planner.plan_to_pose_via_home):
             for shift in (0.0, 0.1, 0.2):
-                for approach in (hold[:3, 2], np.array([0.0, 0.0, -1.0]) + 0.5 * own_side, towards):
+                for approach in (hold[:3, 2], np.array([0.0, 0.0, -1.0]) + 0.5 * own_side, back):
                     pose = GraspPose(hold[:3, 3] + shift * own_side, approach)
                     try:
                         return plan(self.holder, pose, q, "present")
@@ -520,14 +524,9 @@ class UnfoldTask:
         raise failure
 
     def _present(self) -> tuple[State, str] | None:
-        assert self._motion is not None
-        if self._settle_until < 0:
-            result = self._wait(State.CAPTURE, "present")
-            if result is None or result[0] is State.ABORTED:
-                return result
-            self._settle_until = self.cell.clock.now() + self.task.settle_s
-        if self.cell.clock.now() < self._settle_until:
-            return None
+        settled, abort = self._motion_settled("present")
+        if not settled:
+            return abort
         return State.CAPTURE, f"{self.holder} presents the towel at the hold pose"
 
     def _handover(self) -> tuple[State, str] | None:
@@ -596,14 +595,9 @@ class UnfoldTask:
         self._settle_until = -1.0
 
     def _return(self) -> tuple[State, str] | None:
-        assert self._motion is not None
-        if self._settle_until < 0:
-            result = self._wait(self._after_return, "return")
-            if result is None or result[0] is State.ABORTED:
-                return result
-            self._settle_until = self.cell.clock.now() + self.task.settle_s
-        if self.cell.clock.now() < self._settle_until:
-            return None
+        settled, abort = self._motion_settled("return")
+        if not settled:
+            return abort
         if self._after_return is State.PRESENT:
             try:
                 trajectory = self._present_trajectory()

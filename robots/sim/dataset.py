@@ -53,10 +53,7 @@ def write_frame(out: Path, index: int, frame: DepthFrame, truth: FrameTruth) -> 
     final = out / f"{index:06d}"
     staging = Path(tempfile.mkdtemp(dir=out, prefix=f".{index:06d}-"))
     try:
-        millimetres = np.round(frame.depth_m.astype(np.float64) * 1000.0)
-        if millimetres.max(initial=0) > np.iinfo(np.uint16).max:
-            raise DatasetError("depth beyond 65.535 m cannot be stored as 16-bit millimetres")
-        _imwrite(staging / "depth.png", millimetres.astype(np.uint16))
+        _imwrite(staging / "depth.png", depth_millimetres(frame))
         (staging / "camera.yaml").write_text(yaml.safe_dump(camera_dict(frame), sort_keys=False))
         (staging / "truth.json").write_text(json.dumps(_truth_dict(truth), indent=1))
         np.savez_compressed(staging / "towel_ab.npz", towel_ab=truth.towel_ab.astype(np.float32))
@@ -69,6 +66,14 @@ def write_frame(out: Path, index: int, frame: DepthFrame, truth: FrameTruth) -> 
         shutil.rmtree(staging, ignore_errors=True)
         raise
     return final
+
+
+def depth_millimetres(frame: DepthFrame) -> np.ndarray:
+    """The frame as a 16-bit millimetre image, as OpenNI drivers publish depth."""
+    millimetres = np.round(frame.depth_m.astype(np.float64) * 1000.0)
+    if millimetres.max(initial=0) > np.iinfo(np.uint16).max:
+        raise DatasetError("depth beyond 65.535 m cannot be stored as 16-bit millimetres")
+    return millimetres.astype(np.uint16)
 
 
 def read_frame(folder: Path) -> tuple[DepthFrame, FrameTruth]:
