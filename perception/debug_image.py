@@ -18,14 +18,18 @@ BGR = {
 }
 JUNCTION_BGR = (0, 230, 255)
 GRASP_BGR = (255, 255, 255)
+TARGET_BGR = (40, 40, 255)
 SCALE = 2
 
 
 def draw_features(
-    depth_m: npt.NDArray[np.float32], features: TowelFeatures
+    depth_m: npt.NDArray[np.float32],
+    features: TowelFeatures,
+    target: tuple[float, float] | None = None,
 ) -> npt.NDArray[np.uint8]:
     """Depth in grey (near is bright), edges coloured by class, folds drawn thick,
-    junctions as squares, the grasp point as a ringed cross; at twice the frame's size."""
+    junctions as squares, the grasp point as a ringed cross, and ``target`` (the pixel
+    the next grasp aims at, if any) as a red X; at twice the frame's size."""
     seen = depth_m > 0
     grey = np.zeros(depth_m.shape, dtype=np.uint8)
     if seen.any():
@@ -51,13 +55,15 @@ def draw_features(
     g = at(features.grasp_pixel)
     cv2.circle(image, g, 10, GRASP_BGR, 2, cv2.LINE_AA)
     cv2.drawMarker(image, g, GRASP_BGR, cv2.MARKER_CROSS, 14, 2)
+    if target is not None:
+        cv2.drawMarker(image, at(target), TARGET_BGR, cv2.MARKER_TILTED_CROSS, 18, 3)
     y = 24
     for edge_class, colour in BGR.items():
         cv2.putText(image, edge_class.value, (12, y), cv2.FONT_HERSHEY_SIMPLEX, 0.6, colour, 2)
         y += 22
     cv2.putText(
         image,
-        "thick: fold   square: junction   ring: grasp",
+        "thick: fold   square: junction   ring: grasp   red X: target",
         (12, y),
         cv2.FONT_HERSHEY_SIMPLEX,
         0.5,

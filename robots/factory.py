@@ -9,11 +9,17 @@ from unfold_towel.robots.interface import Cell
 
 
 def open_cell(config: CellConfig, planner: GraspPlanner, seed: int) -> Cell:
-    """The cell of ``config.backend``; a simulated cell starts with the towel in gripper A
-    at the hold pose, its arm on the IK branch nearest home, the other arm at home."""
+    """The cell of ``config.backend``."""
     if config.backend == "sim":
-        from unfold_towel.robots.sim.backend import SimWorld, sim_cell
-
-        _, q = planner.holding_configuration()
-        return sim_cell(SimWorld(config, planner.cell, q, seed))
+        return open_sim_cell(config, planner, seed)
     raise ConfigError("backend", f"'{config.backend}' has no driver in this installation")
+
+
+def open_sim_cell(config: CellConfig, planner: GraspPlanner, seed: int) -> Cell:
+    """The simulated twin of the configured cell, whatever its backend: the towel in
+    gripper A at the hold pose, its arm on the IK branch nearest home, the other arm at
+    home."""
+    from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+
+    _, q = planner.holding_configuration()
+    return sim_cell(SimWorld(config, planner.cell, q, seed))

@@ -9,6 +9,7 @@ advances by stepping its physics.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import Enum
 from typing import Protocol
@@ -16,7 +17,7 @@ from typing import Protocol
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName
 from unfold_towel.frame import DepthFrame
-from unfold_towel.geometry import FloatArray
+from unfold_towel.geometry import FloatArray, IntArray
 
 
 class MotionStatus(Enum):
@@ -107,6 +108,9 @@ class Cell:
     camera: DepthCamera
     clock: Clock
     backend: str
+    display_cloth: Callable[[], tuple[FloatArray, IntArray]] | None = None
+    """The simulated cloth's vertices (base frame) and triangles, for previews to draw and
+    nothing else: no decision may read it, and a real cell has none."""
 
     def stop(self) -> None:
         """The safe state: both arms stopped, grippers left as they are (holding what they

@@ -57,6 +57,31 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument(
         "--report", type=Path, default=None, help="folder to write the run's report into (new)"
     )
+    parser.add_argument(
+        "--preview", action="store_true", help="serve a live meshcat preview of the run"
+    )
+    parser.add_argument(
+        "--preview-html",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="write the preview, animation included, as one self-contained HTML file",
+    )
+    parser.add_argument(
+        "--dry-run",
+        action="store_true",
+        help="open no device: infer and plan one step on the simulated cell (or --frame), "
+        "move nothing",
+    )
+    parser.add_argument(
+        "--frame", type=Path, default=None, help="dry run: a recorded 16-bit depth PNG (mm)"
+    )
+    parser.add_argument(
+        "--camera",
+        type=Path,
+        default=None,
+        help="dry run: the frame's camera YAML (default: camera.yaml beside it)",
+    )
     commands = parser.add_subparsers(dest="command")
     bench = commands.add_parser("bench", help="run a benchmark and print its numbers")
     bench.add_argument("suite", choices=["arms", "sim", "perception", "topology", "episodes"])
@@ -127,11 +152,19 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _simulate(config_path, args.source, args.seed, args.count, args.out)
         if args.check:
             return _check(config_path)
-        if args.max_regrasps is not None and args.max_regrasps < 0:
-            raise ConfigError("--max-regrasps", f"must be 0 or more, got {args.max_regrasps}")
-        from unfold_towel.tasks.job import run_job
+        from unfold_towel.tasks.job import JobOptions, run_job
 
-        return run_job(config_path, args.seed, args.max_regrasps, args.report).exit_code
+        options = JobOptions(
+            seed=args.seed,
+            max_regrasps=args.max_regrasps,
+            report=args.report,
+            preview=args.preview,
+            preview_html=args.preview_html,
+            dry_run=args.dry_run,
+            frame=args.frame,
+            camera=args.camera,
+        )
+        return run_job(config_path, options).exit_code
     except ConfigError as error:
         print(f"unfold-towel: config error: {error}", file=sys.stderr)
         return EXIT_USAGE

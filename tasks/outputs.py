@@ -35,12 +35,19 @@ def write_all(files: dict[Path, bytes]) -> None:
             staged.append((staging, path))
             with os.fdopen(handle, "wb") as stream:
                 stream.write(data)
+            os.chmod(staging, 0o666 & ~_umask())  # as open() would make it, not mkstemp's 0600
     except BaseException:
         for staging, _ in staged:
             Path(staging).unlink(missing_ok=True)
         raise
     for staging, path in staged:
         os.replace(staging, path)
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
 
 
 def json_bytes(data: Any) -> bytes:

@@ -22,6 +22,7 @@ from unfold_towel.robots.sim.dataset import camera_dict, depth_millimetres
 from unfold_towel.tasks.outputs import png_bytes
 from unfold_towel.tasks.records import Outcome, StepRecord, summary
 from unfold_towel.topology.debug_image import draw_topology
+from unfold_towel.topology.figures import layers_figure, layout_figure
 
 PLAN_RATE_HZ = 50.0
 
@@ -35,13 +36,19 @@ def check_report_folder(folder: Path) -> None:
         raise ConfigError("--report", f"cannot create {folder}: {parent} is not a writable folder")
 
 
-def write_report(folder: Path, outcome: Outcome, seed: int | None) -> None:
+def write_report(
+    folder: Path, outcome: Outcome, seed: int | None, preview_html: bytes | None = None
+) -> None:
+    """The report; ``preview_html``, the exported meshcat preview, goes in as
+    ``preview.html``."""
     parent = folder.absolute().parent
     staging = Path(tempfile.mkdtemp(dir=parent, prefix=f".{folder.name}-"))
     try:
         for step in outcome.steps:
             _write_step(staging / f"step_{step.index:02d}", step)
         (staging / "summary.json").write_text(json.dumps(summary(outcome, seed), indent=1) + "\n")
+        if preview_html is not None:
+            (staging / "preview.html").write_bytes(preview_html)
         staging.chmod(0o755)
         if folder.exists():
             folder.rmdir()  # checked empty before the run
@@ -66,10 +73,16 @@ def _write_step(folder: Path, step: StepRecord) -> None:
         )
     if step.inference is not None and step.frame is not None:
         inference = step.inference
-        features = draw_features(step.frame.depth_m, inference.features)
-        (folder / "perception.png").write_bytes(png_bytes(features))
-        picture = draw_topology(step.frame.depth_m, inference.result, inference.towel_xy_m)
-        (folder / "topology.png").write_bytes(png_bytes(picture))
+        result = inference.result
+        target = None if result.grasp is None else result.grasp.pixel
+        pictures = {
+            "perception.png": draw_features(step.frame.depth_m, inference.features, target),
+            "layers.png": layers_figure(step.frame.depth_m, result.analysis, result.grasp),
+            "layout.png": layout_figure(result.analysis, result.grasp),
+            "topology.png": draw_topology(step.frame.depth_m, result, inference.towel_xy_m),
+        }
+        for name, picture in pictures.items():
+            (folder / name).write_bytes(png_bytes(picture))
         (folder / "inference.json").write_text(json.dumps(inference.result.to_dict(), indent=1))
     if step.plan is not None:
         (folder / "plan.json").write_text(json.dumps(_plan_dict(step.plan), indent=1))

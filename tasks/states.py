@@ -10,6 +10,7 @@ goes HANDOVER (the other gripper lets go), RETURN (that arm home) and PRESENT
 (the new holder lifts the towel to the hold pose). When no target is within the
 free arm's reach, TURN first: the holder's wrist turns the towel half a revolution
 about the vertical, bringing the far side to the free arm, and the step starts over.
+A dry run ends PLANNED at the first capture after a pretended command.
 """
 
 from __future__ import annotations
@@ -37,15 +38,16 @@ class State(Enum):
     RELEASE = "release"
     RETURN = "return"
     DONE = "done"
+    PLANNED = "planned"
     NOT_UNFOLDED = "not_unfolded"
     ABORTED = "aborted"
 
 
-TERMINAL = frozenset({State.DONE, State.NOT_UNFOLDED, State.ABORTED})
+TERMINAL = frozenset({State.DONE, State.PLANNED, State.NOT_UNFOLDED, State.ABORTED})
 
 TRANSITIONS: dict[State, frozenset[State]] = {
     State.START: frozenset({State.CAPTURE, State.ABORTED}),
-    State.CAPTURE: frozenset({State.INFER, State.CAPTURE, State.ABORTED}),
+    State.CAPTURE: frozenset({State.INFER, State.CAPTURE, State.PLANNED, State.ABORTED}),
     State.INFER: frozenset({State.PLAN, State.CAPTURE, State.NOT_UNFOLDED, State.ABORTED}),
     State.PLAN: frozenset({State.REACH, State.TURN, State.NOT_UNFOLDED, State.ABORTED}),
     State.TURN: frozenset({State.CAPTURE, State.ABORTED}),
@@ -56,18 +58,19 @@ TRANSITIONS: dict[State, frozenset[State]] = {
         {State.SPREAD, State.TAUT, State.HANDOVER, State.RELEASE, State.ABORTED}
     ),
     State.TAUT: frozenset({State.VIEW, State.ABORTED}),
-    State.VIEW: frozenset({State.RELEASE, State.VIEW, State.ABORTED}),
+    State.VIEW: frozenset({State.RELEASE, State.VIEW, State.PLANNED, State.ABORTED}),
     State.HANDOVER: frozenset({State.RETURN, State.ABORTED}),
     State.PRESENT: frozenset({State.CAPTURE, State.ABORTED}),
     State.SPREAD: frozenset({State.VERIFY, State.RELEASE, State.ABORTED}),
     State.VERIFY: frozenset(
-        {State.DONE, State.RELEASE, State.HANDOVER, State.VERIFY, State.ABORTED}
+        {State.DONE, State.RELEASE, State.HANDOVER, State.VERIFY, State.PLANNED, State.ABORTED}
     ),
     State.RELEASE: frozenset({State.RETURN, State.ABORTED}),
     State.RETURN: frozenset(
         {State.CAPTURE, State.PLAN, State.PRESENT, State.NOT_UNFOLDED, State.ABORTED}
     ),
     State.DONE: frozenset(),
+    State.PLANNED: frozenset(),
     State.NOT_UNFOLDED: frozenset(),
     State.ABORTED: frozenset(),
 }

@@ -13,7 +13,7 @@ commanded.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from enum import Enum
 
 import numpy as np
@@ -30,6 +30,7 @@ from unfold_towel.robots.interface import Cell, Motion, MotionStatus
 from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.infer import Inference, infer
 from unfold_towel.tasks.lowest import lowest_towel_point
+from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.spread import check_spread, spread_poses
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
@@ -58,14 +59,19 @@ class UnfoldTask:
         planner: GraspPlanner,
         cell: Cell,
         max_regrasps: int | None = None,
-        on_transition: Callable[[Transition], None] | None = None,
+        observers: Sequence[TaskObserver] = (),
         strategy: Strategy = Strategy.TOPOLOGY,
+        dry_run: bool = False,
     ) -> None:
         self.strategy = strategy
+        self.dry_run = dry_run
+        """The cell only pretends to move (:mod:`unfold_towel.robots.dry`): the run ends
+        PLANNED at the first capture after a command, which could not show its effect."""
+        self._commanded = False
         self.config, self.model, self.planner, self.cell = config, model, planner, cell
         self.task = config.task
         self.max_regrasps = self.task.max_regrasps if max_regrasps is None else max_regrasps
-        self.on_transition = on_transition
+        self.observers = tuple(observers)
         self.holder: ArmName = config.hold.arm
         self.free: ArmName = "right" if self.holder == "left" else "left"
         self.phase = "acquire" if self.task.acquire_corner else "unfold"
@@ -127,6 +133,10 @@ class UnfoldTask:
             if result is not None:
                 self._go(*result)
                 continue
+            if self.observers:
+                q, now = self._q_cell(), clock.now()
+                for observer in self.observers:
+                    observer.tick(q, now)
             if clock.now() - self.entered_s > self._timeout():
                 self.fault = True
                 self._go(
@@ -136,9 +146,11 @@ class UnfoldTask:
             clock.sleep(TICK_S)
         if self.state is State.ABORTED:
             self.cell.stop()
-        code = {State.DONE: EXIT_UNFOLDED, State.NOT_UNFOLDED: EXIT_NOT_UNFOLDED}.get(
-            self.state, EXIT_FAULT if self.fault else EXIT_NOT_UNFOLDED
-        )
+        code = {
+            State.DONE: EXIT_UNFOLDED,
+            State.PLANNED: EXIT_UNFOLDED,
+            State.NOT_UNFOLDED: EXIT_NOT_UNFOLDED,
+        }.get(self.state, EXIT_FAULT if self.fault else EXIT_NOT_UNFOLDED)
         return Outcome(
             self.state,
             code,
@@ -154,8 +166,8 @@ class UnfoldTask:
             raise AssertionError(f"no transition {self.state.value} -> {target.value}")
         transition = Transition(self.cell.clock.now(), self.state, target, reason, len(self.steps))
         self.transitions.append(transition)
-        if self.on_transition is not None:
-            self.on_transition(transition)
+        for observer in self.observers:
+            observer.transition(transition)
         if target in TERMINAL:
             self.reason = reason
             if self.steps and not self.steps[-1].outcome:
@@ -212,6 +224,33 @@ class UnfoldTask:
             self._settle_until = self.cell.clock.now() + self.task.settle_s
         return self.cell.clock.now() >= self._settle_until, None
 
+    def _execute(self, arm: ArmName, trajectory: ArmTrajectory, what: str) -> None:
+        """Send ``trajectory`` to ``arm``, shown to the observers first; its motion and its
+        deadline become the ones the present state waits on."""
+        for observer in self.observers:
+            observer.commanding(arm, trajectory, what)
+        self._commanded = True
+        self._motion = self.cell.arms[arm].execute(trajectory)
+        self._deadline = trajectory.duration_s
+
+    def _grip(self, arm: ArmName, close: bool) -> None:
+        gripper = self.cell.grippers[arm]
+        self._commanded = True
+        self._motion = gripper.close() if close else gripper.open()
+
+    def _capture_frame(self, retry: State) -> DepthFrame | tuple[State, str]:
+        """A new frame, or where to go without one: a retry, an abort, or in a dry run the
+        end once something was commanded (the frame could not show it)."""
+        if self.dry_run and self._commanded:
+            return State.PLANNED, "dry run: planned; a new frame would not show the motions"
+        try:
+            frame = self.cell.camera.capture(self.task.capture_timeout_s)
+        except HardwareError as error:
+            return self._capture_failed(str(error), retry)
+        for observer in self.observers:
+            observer.captured(frame)
+        return frame
+
     def _q_cell(self) -> FloatArray:
         q = self.model.home()
         for arm in ("left", "right"):
@@ -229,10 +268,9 @@ class UnfoldTask:
     def _capture(self) -> tuple[State, str] | None:
         if self.cell.clock.now() < self._settle_until:
             return None
-        try:
-            frame = self.cell.camera.capture(self.task.capture_timeout_s)
-        except HardwareError as error:
-            return self._capture_failed(str(error))
+        frame = self._capture_frame(State.CAPTURE)
+        if not isinstance(frame, DepthFrame):
+            return frame
         self.steps.append(StepRecord(len(self.steps) + 1, self.phase, frame=frame))
         return State.INFER, f"frame at t = {frame.stamp_s:.2f} s"
 
@@ -281,6 +319,8 @@ class UnfoldTask:
             return State.PLAN, f"{error}: regrasp at the lowest point"
         self.capture_failures = 0
         step.candidates = list(self._candidates)
+        for observer in self.observers:
+            observer.inferred(step)
         if not self._candidates:
             return self._capture_failed("no pinchable point in view")
         return State.PLAN, f"{len(self._candidates)} grasp candidates"
@@ -336,8 +376,9 @@ class UnfoldTask:
                     self.grasps += 1
                     self.regrasps = max(self.grasps - 1, 0)
                 to_grasp, self._retreat = plan.trajectory.split(3)
-                self._motion = self.cell.arms[self.free].execute(to_grasp)
-                self._deadline = to_grasp.duration_s
+                for observer in self.observers:
+                    observer.planned(step)
+                self._execute(self.free, to_grasp, "reach")
                 return State.REACH, (
                     f"{self.free} arm to {candidate.source} at "
                     f"{np.round(candidate.point_in_base, 3).tolist()} m, "
@@ -380,8 +421,7 @@ class UnfoldTask:
             return State.NOT_UNFOLDED, f"no reachable grasp, and the wrist cannot turn ({why})"
         goal = min(options, key=lambda g: abs(float(g[-1])))
         trajectory = self.planner.plan_move(self.holder, goal, q, "turn")
-        self._motion = self.cell.arms[self.holder].execute(trajectory)
-        self._deadline = trajectory.duration_s
+        self._execute(self.holder, trajectory, "turn")
         self._settle_until = -1.0
         return State.TURN, f"no target within reach (last: {why}); turning the towel"
 
@@ -402,7 +442,7 @@ class UnfoldTask:
     def _reach(self) -> tuple[State, str] | None:
         result = self._wait(State.CLOSE, "reach")
         if result is not None and result[0] is State.CLOSE:
-            self._motion = self.cell.grippers[self.free].close()
+            self._grip(self.free, close=True)
         return result
 
     def _close(self) -> tuple[State, str] | None:
@@ -410,8 +450,7 @@ class UnfoldTask:
         result = self._wait(State.RETREAT, "close")
         if result is not None and result[0] is State.RETREAT:
             assert self._retreat is not None
-            self._motion = self.cell.arms[self.free].execute(self._retreat)
-            self._deadline = self._retreat.duration_s
+            self._execute(self.free, self._retreat, "retreat")
         return result
 
     def _retreat_state(self) -> tuple[State, str] | None:
@@ -429,7 +468,7 @@ class UnfoldTask:
             return State.RELEASE, f"the {self.free} gripper closed on nothing: grasp missed"
         if chosen.handover:
             step.outcome = "took the lowest point"
-            self._motion = self.cell.grippers[self.holder].open()
+            self._grip(self.holder, close=False)
             return State.HANDOVER, f"{self.free} holds the lowest point; {self.holder} lets go"
         assert chosen.corner_distance_m is not None
         if chosen.corner_distance_m <= self.task.corner_within_m:
@@ -469,8 +508,7 @@ class UnfoldTask:
             except PlanningError as error:
                 errors.append(str(error))
                 continue
-            self._motion = self.cell.arms[self.free].execute(trajectory)
-            self._deadline = trajectory.duration_s
+            self._execute(self.free, trajectory, state.value)
             what = "believed corner; spreading" if state is State.SPREAD else "drawing taut"
             return state, f"{what} to {fraction * length_m:.2f} m"
         self._after_return = State.CAPTURE
@@ -489,10 +527,9 @@ class UnfoldTask:
         free gripper lets go from there, so the towel falls into a new hang."""
         if self.cell.clock.now() < self._settle_until:
             return None
-        try:
-            frame = self.cell.camera.capture(self.task.capture_timeout_s)
-        except HardwareError as error:
-            return self._capture_failed(str(error), State.VIEW)
+        frame = self._capture_frame(State.VIEW)
+        if not isinstance(frame, DepthFrame):
+            return frame
         self.steps[-1].taut_frame = frame
         self._after_return = State.CAPTURE
         self._start_release()
@@ -552,10 +589,9 @@ class UnfoldTask:
     def _verify(self) -> tuple[State, str] | None:
         if self.cell.clock.now() < self._settle_until:
             return None
-        try:
-            frame = self.cell.camera.capture(self.task.capture_timeout_s)
-        except HardwareError as error:
-            return self._capture_failed(str(error), State.VERIFY)
+        frame = self._capture_frame(State.VERIFY)
+        if not isinstance(frame, DepthFrame):
+            return frame
         q = self._q_cell()
         check = check_spread(
             frame,
@@ -571,14 +607,14 @@ class UnfoldTask:
             return State.DONE, f"hangs from two neighbouring corners: {check.reason}"
         step.outcome = f"not spread: {check.reason}"
         if self.strategy is Strategy.LOWEST_POINT:
-            self._motion = self.cell.grippers[self.holder].open()
+            self._grip(self.holder, close=False)
             return State.HANDOVER, f"{step.outcome}; {self.holder} lets go, {self.free} holds"
         self._after_return = State.CAPTURE
         self._start_release()
         return State.RELEASE, f"{step.outcome}; release and regrasp"
 
     def _start_release(self) -> None:
-        self._motion = self.cell.grippers[self.free].open()
+        self._grip(self.free, close=False)
 
     def _release(self) -> tuple[State, str] | None:
         assert self._motion is not None
@@ -590,8 +626,7 @@ class UnfoldTask:
     def _start_return(self) -> None:
         q = self._q_cell()
         trajectory = self.planner.plan_move(self.free, self.home[self.free], q, "to home")
-        self._motion = self.cell.arms[self.free].execute(trajectory)
-        self._deadline = trajectory.duration_s
+        self._execute(self.free, trajectory, "return")
         self._settle_until = -1.0
 
     def _return(self) -> tuple[State, str] | None:
@@ -603,8 +638,7 @@ class UnfoldTask:
                 trajectory = self._present_trajectory()
             except PlanningError as error:
                 return State.CAPTURE, f"cannot present at the hold pose ({error}); seen as it is"
-            self._motion = self.cell.arms[self.holder].execute(trajectory)
-            self._deadline = trajectory.duration_s
+            self._execute(self.holder, trajectory, "present")
             self._settle_until = -1.0
             return State.PRESENT, f"{self.free} arm home; {self.holder} lifts the towel"
         return self._after_return, "free arm home, cloth settled"

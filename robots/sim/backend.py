@@ -386,4 +386,11 @@ def sim_cell(world: SimWorld) -> Cell:
         name: GuardedArm(SimArm(world, name), world.cell, safety) for name in ("left", "right")
     }
     grippers: dict[ArmName, Gripper] = {name: SimGripper(world, name) for name in ("left", "right")}
-    return Cell(arms, grippers, SimCamera(world), SimClock(world), backend="sim")
+    return Cell(
+        arms,
+        grippers,
+        SimCamera(world),
+        SimClock(world),
+        backend="sim",
+        display_cloth=lambda: (world.cloth.vertices(), world.cloth.faces),
+    )
