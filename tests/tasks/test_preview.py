@@ -4,9 +4,12 @@ holds what the issue lists; the exported HTML draws the cell in a real browser."
 from __future__ import annotations
 
 import asyncio
+import base64
+import json
 import os
 import shutil
 import subprocess
+import urllib.request
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -92,6 +95,21 @@ def test_a_dry_run_on_a_recorded_frame_plans_from_the_file(dry_run: DryRun, tmp_
     )
     assert code == 0
     assert html.stat().st_size > 1_000_000
+
+
+def test_a_dry_run_on_the_real_cell_config_opens_no_device(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from unfold_towel.robots import real
+
+    def no_device(*args: object, **kwargs: object) -> None:
+        raise AssertionError("a dry run opened a real device")
+
+    monkeypatch.setattr(real, "open_real_cell", no_device)
+    monkeypatch.setattr(real, "open_camera", no_device)
+    real_cell = ROBOT_YAML.parent / "real_cell.yaml"
+    assert main(["--config", str(real_cell), "--dry-run", "--report", str(tmp_path / "r")]) == 0
+    assert (tmp_path / "r" / "step_01" / "layout.png").is_file()
 
 
 def test_a_frame_without_dry_run_is_refused_before_anything_opens(
@@ -185,45 +203,93 @@ def test_the_live_preview_serves_the_scene_and_animates_the_planned_trajectory(
 # --- the exported HTML in a real browser --------------------------------------------
 
 
-def _screenshot(html: Path, out: Path) -> npt.NDArray[np.uint8]:
-    profile = out.with_suffix(".profile")
-    subprocess.run(
-        [
-            str(CHROMIUM),
-            "--headless",
-            "--no-sandbox",
-            "--disable-gpu",
-            "--enable-unsafe-swiftshader",
-            "--use-angle=swiftshader",
-            "--disable-quic",
-            "--no-first-run",
-            "--disable-background-networking",
-            "--disable-component-update",
-            "--disable-sync",
-            f"--user-data-dir={profile}",
-            "--window-size=1000,750",
-            "--virtual-time-budget=30000",
-            f"--screenshot={out}",
-            html.as_uri(),
-        ],
-        check=True,
-        capture_output=True,
-        timeout=180,
-        env={**os.environ, "HOME": str(profile)},
-    )
-    picture = cv2.imread(str(out))
-    assert picture is not None, f"chromium wrote no screenshot {out}"
-    return np.asarray(picture, dtype=np.uint8)
+class Browser:
+    """Headless Chromium with one page, driven over its DevTools protocol: real time, not
+    --virtual-time-budget, which now and then never expires on a WebGL page."""
 
+    def __init__(self, profile: Path) -> None:
+        self.process = subprocess.Popen(
+            [
+                str(CHROMIUM),
+                "--headless",
+                "--no-sandbox",
+                "--disable-gpu",
+                "--enable-unsafe-swiftshader",
+                "--use-angle=swiftshader",
+                "--disable-quic",
+                "--no-first-run",
+                "--disable-background-networking",
+                "--disable-component-update",
+                "--disable-sync",
+                f"--user-data-dir={profile}",
+                "--window-size=1000,750",
+                "--remote-debugging-port=0",
+                "about:blank",
+            ],
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.DEVNULL,
+            env={**os.environ, "HOME": str(profile)},
+        )
+        self.profile = profile
+        self.ids = iter(range(1, 1_000_000))
 
-def _hiding(html: Path, out: Path, path: str) -> Path:
-    """The same page with the node at ``path`` hidden once the scene has loaded."""
-    script = (
-        "<script>setTimeout(() => viewer.handle_command({type: 'set_property', "
-        f"path: '{path}', property: 'visible', value: false}}), 2000);</script>"
-    )
-    out.write_text(html.read_text().replace("</body>", script + "</body>"))
-    return out
+    async def open(self, url: str) -> None:
+        active = self.profile / "DevToolsActivePort"
+        for _ in range(300):
+            if active.is_file() and active.read_text().strip():
+                break
+            await asyncio.sleep(0.1)
+        port = int(active.read_text().split()[0])
+        for _ in range(100):
+            try:
+                pages = json.loads(urllib.request.urlopen(f"http://127.0.0.1:{port}/json").read())
+                break
+            except OSError:
+                await asyncio.sleep(0.1)
+        page = next(p for p in pages if p["type"] == "page")
+        self.socket = await websocket_connect(
+            page["webSocketDebuggerUrl"], max_message_size=1 << 28
+        )
+        await self.call("Page.navigate", url=url)
+
+    async def call(self, method: str, **params: Any) -> dict[str, Any]:
+        ident = next(self.ids)
+        await self.socket.write_message(
+            json.dumps({"id": ident, "method": method, "params": params})
+        )
+        while True:
+            message = await asyncio.wait_for(self.socket.read_message(), timeout=60)
+            assert isinstance(message, str), "the browser closed its DevTools connection"
+            reply = json.loads(message)
+            if reply.get("id") == ident:
+                assert "error" not in reply, reply
+                return dict(reply["result"])
+
+    async def still(self, out: Path, within_s: float = 90.0) -> npt.NDArray[np.uint8]:
+        """A screenshot once two in a row, a second apart, are the same (loaded, the
+        animation over)."""
+        previous = None
+        for _ in range(int(within_s)):
+            await asyncio.sleep(1.0)
+            shot = await self.call("Page.captureScreenshot", format="png")
+            decoded = cv2.imdecode(np.frombuffer(base64.b64decode(shot["data"]), np.uint8), 1)
+            assert decoded is not None, "the browser sent no PNG"
+            picture = np.asarray(decoded, dtype=np.uint8)
+            if previous is not None and np.array_equal(picture, previous):
+                cv2.imwrite(str(out), picture)
+                return picture
+            previous = picture
+        raise AssertionError(f"the page did not come to rest within {within_s:g} s")
+
+    async def hide(self, path: str) -> None:
+        command = {"type": "set_property", "path": path, "property": "visible", "value": False}
+        await self.call(
+            "Runtime.evaluate", expression=f"viewer.handle_command({json.dumps(command)})"
+        )
+
+    def close(self) -> None:
+        self.process.kill()
+        self.process.wait()
 
 
 def _changed(a: npt.NDArray[np.uint8], b: npt.NDArray[np.uint8]) -> float:
@@ -236,13 +302,22 @@ def _changed(a: npt.NDArray[np.uint8], b: npt.NDArray[np.uint8]) -> float:
 def test_the_exported_html_draws_the_scene_with_the_robot_in_view(
     dry_run: DryRun, tmp_path: Path
 ) -> None:
-    shown = _screenshot(dry_run.html, tmp_path / "shown.png")
-    without_robot = _screenshot(
-        _hiding(dry_run.html, tmp_path / "no_robot.html", "/meshcat/robot"), tmp_path / "nr.png"
-    )
-    empty = _screenshot(
-        _hiding(dry_run.html, tmp_path / "empty.html", "/meshcat"), tmp_path / "empty.png"
-    )
+    """The exported file opened from disk; screenshots of it as it is, with the robot
+    hidden, and with everything hidden."""
+
+    async def look() -> list[npt.NDArray[np.uint8]]:
+        browser = Browser(tmp_path / "profile")
+        try:
+            await browser.open(dry_run.html.as_uri())
+            shown = await browser.still(tmp_path / "shown.png")
+            await browser.hide("/meshcat/robot")
+            without_robot = await browser.still(tmp_path / "no_robot.png")
+            await browser.hide("/meshcat")
+            return [shown, without_robot, await browser.still(tmp_path / "empty.png")]
+        finally:
+            browser.close()
+
+    shown, without_robot, empty = asyncio.run(look())
     assert _changed(shown, empty) > 0.05, "the scene is not drawn"
     assert _changed(shown, without_robot) > 0.01, "the robot is not in view"
     assert _changed(without_robot, empty) > 0.01, "nothing but the robot is drawn"
