@@ -71,20 +71,20 @@ class CellVisuals:
         }
 
     def capsule_parts(self, arm: ArmName) -> tuple[Part, ...]:
-        """The arm's collision capsules as drawable parts (cylinder and two end caps)."""
+        """The arm's collision capsules (a cylinder, two end caps) and cylinders, drawable."""
         parts = []
         for index, obj in enumerate(self.cell.collision_model.geometryObjects):
             if self.cell.geometry_owner.get(index) != arm:
                 continue
             shape = obj.geometry
-            if not isinstance(shape, coal.Capsule):
+            if not isinstance(shape, coal.Capsule | coal.Cylinder):
                 continue
             r, half = float(shape.radius), float(shape.halfLength)
-            caps = [
-                (f"cap{k}", mg.Sphere(r), _offset(0.0, 0.0, s * half)) for k, s in ((0, 1), (1, -1))
-            ]
-            body = ("body", mg.Cylinder(2 * half, r), Y_TO_Z)
-            parts.append(Part(_node_name(obj.name), index, (body, *caps), np.eye(4)))
+            drawn = [("body", mg.Cylinder(2 * half, r), Y_TO_Z)]
+            if isinstance(shape, coal.Capsule):
+                ends = ((0, 1.0), (1, -1.0))
+                drawn += [(f"cap{k}", mg.Sphere(r), _offset(0.0, 0.0, s * half)) for k, s in ends]
+            parts.append(Part(_node_name(obj.name), index, tuple(drawn), np.eye(4)))
         return tuple(parts)
 
     def capsule_poses(self, q: JointConfiguration, parts: tuple[Part, ...]) -> dict[str, Any]:

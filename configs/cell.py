@@ -298,10 +298,60 @@ class SimConfig(_Strict):
     faults: list[FaultConfig] = []
 
 
+class URArmDevice(_Strict):
+    """A UR arm's controller, reached over RTDE (port 30004) and its dashboard (29999)."""
+
+    host: str
+    frequency_hz: PositiveFloat = 500.0
+    """The controller's servo rate: 500 Hz on e-Series, 125 Hz on CB3."""
+    lookahead_s: Annotated[float, Field(ge=0.03, le=0.2)] = 0.1
+    gain: Annotated[float, Field(ge=100.0, le=2000.0)] = 300.0
+    connect_timeout_s: PositiveFloat = 5.0
+
+
+class RobotiqDevice(_Strict):
+    """A Robotiq 2F-85-class gripper through its URCap's socket on the arm's controller."""
+
+    host: str
+    port: int = Field(default=63352, gt=0, lt=65536)
+    speed: int = Field(default=255, ge=0, le=255)
+    force: int = Field(default=100, ge=0, le=255)
+    connect_timeout_s: PositiveFloat = 3.0
+
+
+class CameraDevice(_Strict):
+    """The depth camera: an Intel RealSense (pyrealsense2) or an OpenNI2 sensor (Asus
+    Xtion, PrimeSense). Its intrinsics come from the device; its pose from
+    ``camera.pose_in_base`` (the hand-eye result)."""
+
+    driver: Literal["realsense", "openni"]
+    serial: str | None = None
+    """RealSense serial number, or OpenNI device URI; None: the first one found."""
+    width: int = Field(default=640, gt=0)
+    height: int = Field(default=480, gt=0)
+    fps: int = Field(default=30, gt=0)
+
+
+class DevicesConfig(_Strict):
+    """Where the real cell's devices are: one controller per arm, one gripper per arm,
+    the camera."""
+
+    arms: dict[ArmName, URArmDevice]
+    grippers: dict[ArmName, RobotiqDevice]
+    camera: CameraDevice
+
+    @model_validator(mode="after")
+    def _both(self) -> DevicesConfig:
+        for role in ("arms", "grippers"):
+            if set(getattr(self, role)) != {"left", "right"}:
+                raise ValueError(f"{role}: expected 'left' and 'right'")
+        return self
+
+
 class CellConfig(_Strict):
     name: str
     base_frame: str = "world"
-    backend: Literal["sim"]
+    backend: Literal["sim", "real"]
     models: dict[str, RobotModelConfig]
     arms: dict[ArmName, ArmConfig]
     camera: CameraConfig
@@ -311,9 +361,13 @@ class CellConfig(_Strict):
     safety: SafetyConfig
     task: TaskConfig = TaskConfig()
     sim: SimConfig = SimConfig()
+    devices: DevicesConfig | None = None
+    """The real cell's devices; required by ``backend: real``."""
 
     @model_validator(mode="after")
     def _references(self) -> CellConfig:
+        if self.backend == "real" and self.devices is None:
+            raise ValueError("backend 'real' needs a 'devices' section (arms, grippers, camera)")
         if set(self.arms) != {"left", "right"}:
             raise ValueError(
                 f"expected exactly the arms 'left' and 'right', got {sorted(self.arms)}"

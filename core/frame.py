@@ -38,6 +38,15 @@ class DepthFrame:
                 f"describe {expected[1]}x{expected[0]}"
             )
 
+    def summary(self) -> str:
+        """One line for people bringing a camera up: size, focal lengths, valid depth."""
+        k, seen = self.intrinsics, self.depth_m[self.depth_m > 0]
+        valid = f"depth {seen.min():.3f} to {seen.max():.3f} m" if seen.size else "no depth"
+        return (
+            f"{k.width_in_pixels}x{k.height_in_pixels}, fx {k.fx_in_pixels:.1f} "
+            f"fy {k.fy_in_pixels:.1f}, {seen.size} px with depth, {valid}"
+        )
+
     def points_camera_m(self) -> npt.NDArray[np.float64]:
         """(h, w, 3) every pixel's point in the optical frame (z = 0 where depth is 0)."""
         h, w = self.depth_m.shape

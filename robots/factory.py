@@ -12,6 +12,10 @@ def open_cell(config: CellConfig, planner: GraspPlanner, seed: int) -> Cell:
     """The cell of ``config.backend``."""
     if config.backend == "sim":
         return open_sim_cell(config, planner, seed)
+    if config.backend == "real":
+        from unfold_towel.robots.real import open_real_cell
+
+        return open_real_cell(config, planner.cell)
     raise ConfigError("backend", f"'{config.backend}' has no driver in this installation")
 
 

@@ -47,6 +47,11 @@ def _parser() -> argparse.ArgumentParser:
         action="store_true",
         help="load and validate the cell, print a summary, move nothing",
     )
+    parser.add_argument(
+        "--connect",
+        action="store_true",
+        help="with --check: connect to each real device, print its state, move nothing",
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the simulated scenario")
     parser.add_argument(
         "--max-regrasps",
@@ -150,8 +155,10 @@ def main(argv: Sequence[str] | None = None) -> int:
             return _infer(config_path, args)
         if args.command == "simulate":
             return _simulate(config_path, args.source, args.seed, args.count, args.out)
+        if args.connect and not args.check:
+            raise ConfigError("--connect", "only goes with --check")
         if args.check:
-            return _check(config_path)
+            return _check(config_path, args.connect)
         from unfold_towel.tasks.job import JobOptions, run_job
 
         options = JobOptions(
@@ -176,15 +183,33 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_FAILED
 
 
-def _check(config_path: Path) -> int:
+def _check(config_path: Path, connect: bool) -> int:
     from unfold_towel.arms.cell_summary import describe_cell
     from unfold_towel.arms.model import CellModel
     from unfold_towel.configs.cell import load_cell
+    from unfold_towel.robots.vendor import extras_needed, missing_extras
 
     config = load_cell(config_path)
     cell = CellModel.from_config(config)
     print(describe_cell(cell))
-    return EXIT_OK
+    needed, missing = extras_needed(config), missing_extras(config)
+    if needed:
+        print(
+            f"drivers: {', '.join(needed)}; "
+            + (
+                f"missing here: {', '.join(missing)} (pip install "
+                f"'unfold-towel[{','.join(missing)}]')"
+                if missing
+                else "all installed"
+            )
+        )
+    if not connect:
+        return EXIT_OK
+    from unfold_towel.robots.real import bring_up, table
+
+    rows = bring_up(config)
+    print(table(rows))
+    return EXIT_OK if all(row.ok for row in rows) else EXIT_HARDWARE
 
 
 def _bench(
