@@ -91,7 +91,9 @@ def segment_towel(
     grasp = np.asarray(grasp_point_camera_m, dtype=np.float64)
     reach = k.fy_in_pixels / max(grasp[2], 0.1)
     # A coarse pass on every fourth pixel finds the towel's box; the fine pass works in it.
-    coarse_labels, _, _ = _components(depth, grasp, down_camera, params, k, COARSE_STEP, None)
+    coarse_labels, _, coarse_sizes = _components(
+        depth, grasp, down_camera, params, k, COARSE_STEP, None
+    )
     coarse_seed = _seed_window(
         coarse_labels,
         gu / COARSE_STEP,
@@ -105,7 +107,17 @@ def segment_towel(
         raise PerceptionError(
             f"no towel in view: nothing hangs below the grasp pixel ({gu:.0f}, {gv:.0f})"
         )
-    rows, cols = np.nonzero(coarse_labels == np.bincount(coarse_seed).argmax())
+    # The box must hold every piece the fine pass may join across shadows: sampled every
+    # fourth pixel, a fold's shadow or depth step cuts the towel more often, not less.
+    coarse_towel = _across_shadows(
+        coarse_labels,
+        coarse_sizes,
+        int(np.bincount(coarse_seed).argmax()),
+        depth[::COARSE_STEP, ::COARSE_STEP],
+        gap_px=SHADOW_GAP_PX // COARSE_STEP + 1,
+        min_piece_px=max(SHADOW_MIN_PIECE_PX // COARSE_STEP**2, 2),
+    )
+    rows, cols = np.nonzero(coarse_towel)
     margin = COARSE_STEP + ROI_MARGIN_PX
     v0 = max(int(rows.min()) * COARSE_STEP - margin, 0)
     v1 = min(int(rows.max()) * COARSE_STEP + margin + 1, h)
@@ -120,7 +132,14 @@ def segment_towel(
         raise PerceptionError(
             f"no towel in view: nothing hangs below the grasp pixel ({gu:.0f}, {gv:.0f})"
         )
-    towel = _across_shadows(labels, sizes, int(np.bincount(seed).argmax()), depth[box])
+    towel = _across_shadows(
+        labels,
+        sizes,
+        int(np.bincount(seed).argmax()),
+        depth[box],
+        SHADOW_GAP_PX,
+        SHADOW_MIN_PIECE_PX,
+    )
     # Holes inside the towel are sensor dropouts (the projector's shadow of a nearer
     # layer), not background: the towel's surface goes on behind them.
     filled = _fill_holes(towel)
@@ -204,6 +223,8 @@ def _across_shadows(
     sizes: npt.NDArray[np.int32],
     seed: int,
     depth: npt.NDArray[np.float32],
+    gap_px: int,
+    min_piece_px: int,
 ) -> BoolImage:
     """The seed's piece of surface, with the pieces a thin strip of missing depth cuts off.
 
@@ -213,12 +234,12 @@ def _across_shadows(
     """
     towel = labels == seed
     valid = depth > 0
-    kernel = np.ones((2 * SHADOW_GAP_PX + 1,) * 2, np.uint8)
+    kernel = np.ones((2 * gap_px + 1,) * 2, np.uint8)
     for _ in range(SHADOW_JOINS):
         reach = cv2.dilate(towel.astype(np.uint8), kernel) > 0
         near = np.bincount(labels[reach & ~towel], minlength=len(sizes))
         near[0] = 0
-        touching = np.flatnonzero((near > 0) & (sizes >= SHADOW_MIN_PIECE_PX))  # no flying pixels
+        touching = np.flatnonzero((near > 0) & (sizes >= min_piece_px))  # no flying pixels
         joined = False
         for label in touching:
             piece = labels == label

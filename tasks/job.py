@@ -84,7 +84,8 @@ def run_job(config_path: Path, options: JobOptions) -> Outcome:
             cell.stop()
             if preview is not None:
                 preview.close()
-    html = None if preview is None else preview.html()
+    wanted = options.report is not None or options.preview_html is not None
+    html = preview.html() if preview is not None and wanted else None
     if options.report is not None:
         write_report(options.report, outcome, options.seed, html)
     if options.preview_html is not None and html is not None:
