@@ -316,6 +316,8 @@ class UnfoldTask:
             except PerceptionError as lost:
                 return self._capture_failed(str(lost))
             step.candidates = list(self._candidates)
+            for observer in self.observers:
+                observer.inferred(step)
             return State.PLAN, f"{error}: regrasp at the lowest point"
         self.capture_failures = 0
         step.candidates = list(self._candidates)

@@ -98,8 +98,9 @@ def test_a_dry_run_on_a_recorded_frame_plans_from_the_file(dry_run: DryRun, tmp_
 
 
 def test_a_dry_run_on_the_real_cell_config_opens_no_device(
-    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
 ) -> None:
+    """With the live preview on: its URL is printed before the run."""
     from unfold_towel.robots import real
 
     def no_device(*args: object, **kwargs: object) -> None:
@@ -108,8 +109,12 @@ def test_a_dry_run_on_the_real_cell_config_opens_no_device(
     monkeypatch.setattr(real, "open_real_cell", no_device)
     monkeypatch.setattr(real, "open_camera", no_device)
     real_cell = ROBOT_YAML.parent / "real_cell.yaml"
-    assert main(["--config", str(real_cell), "--dry-run", "--report", str(tmp_path / "r")]) == 0
+    args = ["--config", str(real_cell), "--dry-run", "--preview", "--report", str(tmp_path / "r")]
+    assert main(args) == 0
     assert (tmp_path / "r" / "step_01" / "layout.png").is_file()
+    out = capsys.readouterr().out.splitlines()
+    assert out[0].startswith("unfold-towel: meshcat preview at http://127.0.0.1:")
+    assert out[-1].startswith("unfold-towel: dry run planned after 1 steps")
 
 
 def test_a_frame_without_dry_run_is_refused_before_anything_opens(
