@@ -123,10 +123,9 @@ class URArm:
         self._control.servoStop(STOP_DECELERATION_RAD_S2)
         self._control.stopJ(STOP_DECELERATION_RAD_S2)
 
-    def remote_control(self, dashboard: ModuleType | None = None) -> bool:
+    def remote_control(self) -> bool:
         """Whether the pendant hands control to the network (read from the dashboard)."""
-        module = dashboard or vendor("dashboard_client")
-        client = module.DashboardClient(self.device.host, DASHBOARD_PORT)
+        client = vendor("dashboard_client").DashboardClient(self.device.host, DASHBOARD_PORT)
         connect_with_retries(
             lambda: client.connect(int(self.device.connect_timeout_s * 1000)),
             f"the {self.name} UR dashboard at {self.device.host}",
