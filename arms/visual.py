@@ -19,7 +19,7 @@ import numpy as np
 import pinocchio as pin
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import ArmName
-from unfold_towel.geometry import HomogeneousMatrix, JointConfiguration
+from unfold_towel.geometry import HomogeneousMatrix, JointConfiguration, pose_from_xyz_rpy
 
 MESH_FORMATS = {".dae": mg.DaeMeshGeometry, ".stl": mg.StlMeshGeometry, ".obj": mg.ObjMeshGeometry}
 Y_TO_Z = np.array([[1.0, 0, 0, 0], [0, 0, -1.0, 0], [0, 1.0, 0, 0], [0, 0, 0, 1.0]])
@@ -83,7 +83,10 @@ class CellVisuals:
             drawn = [("body", mg.Cylinder(2 * half, r), Y_TO_Z)]
             if isinstance(shape, coal.Capsule):
                 ends = ((0, 1.0), (1, -1.0))
-                drawn += [(f"cap{k}", mg.Sphere(r), _offset(0.0, 0.0, s * half)) for k, s in ends]
+                drawn += [
+                    (f"cap{k}", mg.Sphere(r), pose_from_xyz_rpy((0, 0, s * half), (0, 0, 0)))
+                    for k, s in ends
+                ]
             parts.append(Part(_node_name(obj.name), index, tuple(drawn), np.eye(4)))
         return tuple(parts)
 
@@ -115,12 +118,6 @@ def _visual_part(index: int, obj: pin.GeometryObject) -> Part | None:
     else:
         return None
     return Part(_node_name(obj.name), index, (("mesh", geometry, np.eye(4)),), scale)
-
-
-def _offset(x: float, y: float, z: float) -> HomogeneousMatrix:
-    matrix = np.eye(4)
-    matrix[:3, 3] = (x, y, z)
-    return matrix
 
 
 def _node_name(name: str) -> str:

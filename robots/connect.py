@@ -30,3 +30,12 @@ def connect_with_retries(
                 f"cannot reach {what} on port {port} within {timeout_s:g} s ({last}): {hint}"
             )
         time.sleep(RETRY_S)
+
+
+def run_manual_check(check: Callable[[], None]) -> None:
+    """A driver's manual check script: a device problem is its one line and exit 1, not a
+    traceback."""
+    try:
+        check()
+    except HardwareError as error:
+        raise SystemExit(str(error)) from None

@@ -20,6 +20,7 @@ from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import ArmName, CameraDevice, CellConfig
 from unfold_towel.errors import HardwareError
 from unfold_towel.geometry import HomogeneousMatrix
+from unfold_towel.robots.connect import run_manual_check
 from unfold_towel.robots.interface import Arm, Cell, DepthCamera, Gripper
 from unfold_towel.robots.safety import GuardedArm
 
@@ -159,7 +160,4 @@ def _camera_check() -> None:
 
 
 if __name__ == "__main__":
-    try:
-        _camera_check()
-    except HardwareError as error:
-        raise SystemExit(f"{error}") from None
+    run_manual_check(_camera_check)

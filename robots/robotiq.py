@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 from unfold_towel.configs.cell import RobotiqDevice
 from unfold_towel.errors import HardwareError
-from unfold_towel.robots.connect import connect_with_retries
+from unfold_towel.robots.connect import connect_with_retries, run_manual_check
 from unfold_towel.robots.interface import MotionStatus
 
 OPEN, CLOSED = 0, 255
@@ -149,14 +149,14 @@ def _manual_check() -> None:
     parser.add_argument("--port", type=int, default=63352)
     args = parser.parse_args()
     gripper = RobotiqGripper(RobotiqDevice(host=args.host, port=args.port))
-    gripper.activate()
-    for what, motion in (("open", gripper.open), ("close", gripper.close)):
-        status = motion().wait(MOVE_TIMEOUT_S)
-        print(f"{what}: {status.value}; holding: {gripper.holding()}")
+    try:
+        gripper.activate()
+        for what, motion in (("open", gripper.open), ("close", gripper.close)):
+            status = motion().wait(MOVE_TIMEOUT_S)
+            print(f"{what}: {status.value}; holding: {gripper.holding()}")
+    finally:
+        gripper.disconnect()
 
 
 if __name__ == "__main__":
-    try:
-        _manual_check()
-    except HardwareError as error:
-        raise SystemExit(f"{error}") from None
+    run_manual_check(_manual_check)

@@ -29,7 +29,7 @@ import numpy as np
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName, URArmDevice
 from unfold_towel.errors import HardwareError
-from unfold_towel.robots.connect import connect_with_retries
+from unfold_towel.robots.connect import connect_with_retries, run_manual_check
 from unfold_towel.robots.interface import JointState, MotionStatus
 from unfold_towel.robots.vendor import vendor
 
@@ -199,13 +199,13 @@ def _manual_check() -> None:
     parser.add_argument("--host", required=True)
     args = parser.parse_args()
     arm = URArm("left", URArmDevice(host=args.host))
-    state = arm.joint_state()
-    print(f"joints (rad): {np.round(state.position, 4).tolist()}")
-    print(f"controller time: {state.stamp_s:.3f} s; fault: {arm.fault() or 'none'}")
+    try:
+        state = arm.joint_state()
+        print(f"joints (rad): {np.round(state.position, 4).tolist()}")
+        print(f"controller time: {state.stamp_s:.3f} s; fault: {arm.fault() or 'none'}")
+    finally:
+        arm.disconnect()
 
 
 if __name__ == "__main__":
-    try:
-        _manual_check()
-    except HardwareError as error:
-        raise SystemExit(f"{error}") from None
+    run_manual_check(_manual_check)

@@ -11,7 +11,6 @@ config (or on one recorded frame), so it is safe on a real cell's config.
 
 from __future__ import annotations
 
-import os
 import sys
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -25,7 +24,7 @@ from unfold_towel.robots.dry import dry_cell, recorded_cell
 from unfold_towel.robots.factory import open_cell, open_sim_cell
 from unfold_towel.robots.interface import Cell
 from unfold_towel.tasks.observe import TaskObserver
-from unfold_towel.tasks.outputs import write_all
+from unfold_towel.tasks.outputs import check_writable_parent, write_all
 from unfold_towel.tasks.records import Outcome
 from unfold_towel.tasks.report import check_report_folder, write_report
 from unfold_towel.tasks.states import Transition
@@ -113,11 +112,7 @@ def _check_options(options: JobOptions) -> None:
     if options.report is not None:
         check_report_folder(options.report)
     if options.preview_html is not None:
-        parent = options.preview_html.absolute().parent
-        if not parent.is_dir() or not os.access(parent, os.W_OK):
-            raise ConfigError(
-                "--preview-html", f"cannot write {options.preview_html}: no writable folder"
-            )
+        check_writable_parent(options.preview_html, "--preview-html")
 
 
 def _open(config: CellConfig, model: CellModel, planner: GraspPlanner, options: JobOptions) -> Cell:

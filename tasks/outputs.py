@@ -15,7 +15,7 @@ from typing import Any
 import cv2
 import numpy as np
 import numpy.typing as npt
-from unfold_towel.errors import UnfoldTowelError
+from unfold_towel.errors import ConfigError, UnfoldTowelError
 
 
 class OutputError(UnfoldTowelError):
@@ -42,6 +42,14 @@ def write_all(files: dict[Path, bytes]) -> None:
         raise
     for staging, path in staged:
         os.replace(staging, path)
+
+
+def check_writable_parent(path: Path, option: str) -> None:
+    """Refuse, before anything moves, an output the command line names whose folder
+    cannot be written (a usage error: exit 2)."""
+    parent = path.absolute().parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK):
+        raise ConfigError(option, f"cannot create {path}: {parent} is not a writable folder")
 
 
 def _umask() -> int:

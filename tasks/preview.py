@@ -35,7 +35,7 @@ from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.arms.visual import CellVisuals, Part
 from unfold_towel.configs.cell import ArmName
 from unfold_towel.frame import DepthFrame
-from unfold_towel.geometry import FloatArray, HomogeneousMatrix, JointConfiguration
+from unfold_towel.geometry import FloatArray, JointConfiguration, pose_from_xyz_rpy
 from unfold_towel.robots.interface import Cell
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.outputs import write_all
@@ -117,7 +117,7 @@ class Preview(TaskObserver):
         heading = np.arctan2(towards[1], towards[0]) + VIEW_TURN_RAD
         offset = VIEW_DISTANCE_M * np.array([np.cos(heading), np.sin(heading), 0.0])
         offset[2] = VIEW_HEIGHT_M
-        self.visualizer["/Cameras/default"].set_transform(_translation(target))
+        self.visualizer["/Cameras/default"].set_transform(pose_from_xyz_rpy(target, (0, 0, 0)))
         # The camera's own frame is y-up: (x, y, z) in the base is (x, z, -y) there.
         self.visualizer["/Cameras/default/rotated/<object>"].set_property(
             "position", [float(offset[0]), float(offset[2]), float(-offset[1])]
@@ -188,7 +188,7 @@ class Preview(TaskObserver):
         approach = np.asarray(grasp.approach_in_base, dtype=np.float64)
         vis = self.visualizer["target"]
         vis["point"].set_object(mg.Sphere(0.015), mg.MeshLambertMaterial(color=0xFF2020))
-        vis["point"].set_transform(_translation(point))
+        vis["point"].set_transform(pose_from_xyz_rpy(point, (0, 0, 0)))
         start = point - 0.15 * approach
         vis["approach"].set_object(
             mg.Line(
@@ -313,9 +313,3 @@ def _layer_colour(diagonal: bool, centre: FloatArray, width: float, height: floa
 
 def _fan(count: int) -> np.ndarray:
     return np.array([[0, k, k + 1] for k in range(1, count - 1)], dtype=np.uint32)
-
-
-def _translation(point: FloatArray) -> HomogeneousMatrix:
-    matrix = np.eye(4)
-    matrix[:3, 3] = point
-    return matrix

@@ -19,7 +19,7 @@ from unfold_towel.arms.grasp_plan import GraspPlan
 from unfold_towel.errors import ConfigError
 from unfold_towel.perception.debug_image import draw_features
 from unfold_towel.robots.sim.dataset import camera_dict, depth_millimetres
-from unfold_towel.tasks.outputs import png_bytes
+from unfold_towel.tasks.outputs import check_writable_parent, png_bytes
 from unfold_towel.tasks.records import Outcome, StepRecord, summary
 from unfold_towel.topology.debug_image import draw_topology
 from unfold_towel.topology.figures import layers_figure, layout_figure
@@ -31,9 +31,7 @@ def check_report_folder(folder: Path) -> None:
     """Refuse, before anything moves, a folder that would be overwritten or cannot be made."""
     if folder.exists() and (not folder.is_dir() or any(folder.iterdir())):
         raise ConfigError("--report", f"{folder} exists and is not empty; name a new folder")
-    parent = folder.absolute().parent
-    if not parent.is_dir() or not os.access(parent, os.W_OK):
-        raise ConfigError("--report", f"cannot create {folder}: {parent} is not a writable folder")
+    check_writable_parent(folder, "--report")
 
 
 def write_report(

@@ -72,6 +72,8 @@ class UnfoldTask:
         self.task = config.task
         self.max_regrasps = self.task.max_regrasps if max_regrasps is None else max_regrasps
         self.observers = tuple(observers)
+        self._tickers = tuple(o for o in observers if type(o).tick is not TaskObserver.tick)
+        """Only the observers that watch the joints cost a joint-state read per tick."""
         self.holder: ArmName = config.hold.arm
         self.free: ArmName = "right" if self.holder == "left" else "left"
         self.phase = "acquire" if self.task.acquire_corner else "unfold"
@@ -133,9 +135,9 @@ class UnfoldTask:
             if result is not None:
                 self._go(*result)
                 continue
-            if self.observers:
+            if self._tickers:
                 q, now = self._q_cell(), clock.now()
-                for observer in self.observers:
+                for observer in self._tickers:
                     observer.tick(q, now)
             if clock.now() - self.entered_s > self._timeout():
                 self.fault = True
