@@ -112,6 +112,34 @@ class GraspPlanner:
         self._check_path(arm, q_start, trajectory)
         return trajectory
 
+    def plan_home(self, arm: ArmName, q_start: JointConfiguration) -> ArmTrajectory:
+        """``arm`` back to its home configuration: straight there, or, when that joint path
+        sweeps through the other arm (a free gripper letting go right beside the holder's),
+        first backing the TCP away along one of :data:`BACK_OFF_M` and home from there."""
+        chain = self.cell.arms[arm]
+        q_start = np.asarray(q_start, dtype=np.float64)
+        try:
+            return self.plan_move(arm, chain.home, q_start, "to home")
+        except CollisionError as error:
+            failure: PlanningError = error
+        tcp = self.cell.tcp_pose(q_start, arm)
+        other: ArmName = "right" if arm == "left" else "left"
+        away = tcp[:3, 3] - self.cell.tcp_pose(q_start, other)[:3, 3]
+        away[2] = 0.0
+        away /= max(float(np.linalg.norm(away)), 1e-9)
+        for direction in (away, np.array([0.0, 0.0, -1.0]), -tcp[:3, 2]):
+            for distance in BACK_OFF_M:
+                target = GraspPose(tcp[:3, 3] + distance * direction, tcp[:3, 2], tcp[:3, 1])
+                try:
+                    back = self.plan_to_pose(arm, target, q_start, "back off")
+                    q_back = self.cell.with_arm(q_start, arm, back.segments[-1].goal)
+                    home = self.plan_move(arm, chain.home, q_back, "to home")
+                except PlanningError as error:
+                    failure = error
+                    continue
+                return ArmTrajectory(arm, chain.joint_names, back.segments + home.segments)
+        raise failure
+
     def plan_to_pose(
         self, arm: ArmName, target: GraspPose, q_start: JointConfiguration, label: str
     ) -> ArmTrajectory:
@@ -218,6 +246,8 @@ class GraspPlanner:
 
 
 WORKSPACE_RATE_HZ = 100.0
+BACK_OFF_M = (0.1, 0.2)
+"""How far an arm backs its TCP away before going home, when straight home collides."""
 _METRES_PER_JOINT_RADIAN = 0.03
 """How much a seed's joint distance from the start counts against its TCP distance."""
 
