@@ -89,15 +89,20 @@ def _parser() -> argparse.ArgumentParser:
     )
     commands = parser.add_subparsers(dest="command")
     bench = commands.add_parser("bench", help="run a benchmark and print its numbers")
-    bench.add_argument("suite", choices=["arms", "sim", "perception", "topology", "episodes"])
+    bench.add_argument(
+        "suite", choices=["arms", "sim", "perception", "topology", "episodes", "spread"]
+    )
     bench.add_argument(
         "--count",
         type=int,
         default=None,
-        help="cases (arms: 200, sim: 20, perception: 500, topology: 500, episodes: 50)",
+        help=(
+            "cases (arms: 200, sim: 20, perception: 500, topology: 500, episodes: 50; "
+            "spread: 20 towels, five grasps each)"
+        ),
     )
     bench.add_argument(
-        "--jobs", type=int, default=1, help="episodes: processes to run them in (default 1)"
+        "--jobs", type=int, default=1, help="episodes, spread: processes to run them in (default 1)"
     )
     bench.add_argument(
         "--source",
@@ -224,7 +229,9 @@ def _bench(
     from unfold_towel.configs.cell import load_cell
 
     count = (
-        {"arms": 200, "sim": 20, "perception": 500, "topology": 500, "episodes": 50}[suite]
+        {"arms": 200, "sim": 20, "perception": 500, "topology": 500, "episodes": 50, "spread": 20}[
+            suite
+        ]
         if count is None
         else count
     )
@@ -251,6 +258,10 @@ def _bench(
         from unfold_towel.tasks.episode_bench import run_episode_bench
 
         result = run_episode_bench(config, count, seed, max(jobs, 1))
+    elif suite == "spread":
+        from unfold_towel.tasks.spread_bench import run_spread_bench
+
+        result = run_spread_bench(config, count, seed, jobs)
     else:
         from unfold_towel.tasks.topology_bench import run_topology_bench
 

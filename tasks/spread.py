@@ -2,10 +2,13 @@
 
 The robot's own check, from what a real cell can see: both grippers hold, they
 are nearly a side's length apart, the towel's top runs straight from one
-gripper to the other (the edge between two held corners is taut), and no
+gripper to the other (the edge between two held corners is taut), little
 cloth hangs out beyond either gripper (as it would if one held a point inside
-an edge, or a fold). Simulation ground truth judges the same moment
-separately, in the benchmark.
+an edge), and the towel hangs open below them: its bottom runs level from one
+gripper to the other, as deep as a towel at most MAX_ASPECT times as long as
+wide must hang. Held by the wrong points, or by the right corners with a fold
+still pinched in, a towel hangs in a V, a slant or a shallow band instead.
+Simulation ground truth judges the same moment separately, in the benchmark.
 """
 
 from __future__ import annotations
@@ -13,19 +16,38 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from unfold_towel.arms.errors import PlanningError
+from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.ik import GraspPose
+from unfold_towel.arms.trajectory import ArmTrajectory
+from unfold_towel.configs.cell import ArmName
 from unfold_towel.frame import DepthFrame
-from unfold_towel.geometry import FloatArray, HomogeneousMatrix, transform_points, view_axes
+from unfold_towel.geometry import (
+    FloatArray,
+    HomogeneousMatrix,
+    JointConfiguration,
+    transform_points,
+    view_axes,
+)
 
 MIN_APART_FRACTION = 0.8
 TOP_BIN_M = 0.02
 TOP_WITHIN_M = 0.05
 TOP_STRAIGHT_FRACTION = 0.8
 OUTSIDE_M = 0.06
-OUTSIDE_FRACTION = 0.03
+OUTSIDE_FRACTION = 0.15
 GRIPPER_RADIUS_M = 0.07
 SLAB_M = 0.3
 """Towel points lie within this distance of the grippers along the viewing axis."""
+BOTTOM_BINS = 10
+BOTTOM_UNEVEN_FRACTION = 0.15
+"""Between the outermost bins, the towel's lowest point may vary by this fraction of its
+greatest depth below the grippers."""
+MAX_ASPECT = 2.0
+"""Towels are taken to be at most twice as long as wide (bath towels are about 1:2)."""
+MIN_DEPTH_FRACTION = 0.7 / MAX_ASPECT
+"""The towel's median depth below the grippers, as a fraction of their distance: 70% of
+the shortest other side a towel spread along its long side can have."""
 
 
 @dataclass(frozen=True)
@@ -35,6 +57,9 @@ class SpreadCheck:
     apart_m: float
     top_straight_fraction: float
     outside_fraction: float
+    depth_m: float = 0.0
+    """The towel's median depth below the line between the grippers."""
+    bottom_uneven_fraction: float = 1.0
 
 
 def spread_poses(
@@ -57,6 +82,35 @@ def spread_poses(
         GraspPose(position, np.array([0.0, 0.0, -1.0]), -towards),
         GraspPose(position, side * lateral, -towards),
     ]
+
+
+def plan_spread(
+    planner: GraspPlanner,
+    free: ArmName,
+    q: JointConfiguration,
+    length_m: float,
+    fractions: tuple[float, ...],
+    label: str,
+) -> tuple[ArmTrajectory, float]:
+    """Draw the free gripper level with the holder, ``length_m`` away across the view,
+    or the largest fraction of it the arm can reach; returns the move and the distance.
+    Straight there first, then through home for an arm low down in a reaching pose."""
+    model = planner.cell
+    config = model.config
+    holder: ArmName = "right" if free == "left" else "left"
+    holder_tcp, free_tcp = model.tcp_pose(q, holder), model.tcp_pose(q, free)
+    free_base = model.frame_pose(q, config.arms[free].base_link)[:3, 3]
+    camera = np.asarray(config.camera.pose_in_base.xyz)
+    errors: list[str] = []
+    for plan in (planner.plan_to_pose, planner.plan_to_pose_via_home):
+        for fraction in fractions:
+            distance = fraction * length_m
+            for target in spread_poses(holder_tcp, free_tcp, free_base, camera, distance):
+                try:
+                    return plan(free, target, q, label), distance
+                except PlanningError as error:
+                    errors.append(str(error))
+    raise PlanningError(errors[-1] if errors else "no spread pose")
 
 
 def check_spread(
@@ -111,9 +165,42 @@ def check_spread(
         line_z = a[2] + t * (b[2] - a[2])
         straight.append(bool(abs(towel[inside, 2].max() - line_z) <= TOP_WITHIN_M))
     fraction = float(np.mean(straight)) if straight else 0.0
-    spread = fraction >= TOP_STRAIGHT_FRACTION and outside <= OUTSIDE_FRACTION
+    depth, uneven = _bottom(towel, s, a, b, lateral, s_a, s_b)
+    spread = (
+        fraction >= TOP_STRAIGHT_FRACTION
+        and outside <= OUTSIDE_FRACTION
+        and uneven <= BOTTOM_UNEVEN_FRACTION
+        and depth >= MIN_DEPTH_FRACTION * apart
+    )
     reason = (
         f"grippers {apart:.2f} m apart, top edge straight over {fraction:.0%}, "
-        f"{outside:.1%} of the cloth beyond the grippers"
+        f"{outside:.1%} of the cloth beyond the grippers, hanging {depth:.2f} m below "
+        f"them with a bottom uneven by {uneven:.0%} of its depth"
     )
-    return SpreadCheck(spread, reason, apart, fraction, outside)
+    return SpreadCheck(spread, reason, apart, fraction, outside, depth, uneven)
+
+
+def _bottom(
+    towel: FloatArray,
+    s: FloatArray,
+    a: FloatArray,
+    b: FloatArray,
+    lateral: FloatArray,
+    s_a: float,
+    s_b: float,
+) -> tuple[float, float]:
+    """The towel's median depth below the line between the grippers, across the span
+    between them, and how uneven its bottom is (a bin with no cloth counts as depth 0)."""
+    edges = np.linspace(s_a, s_b, BOTTOM_BINS + 1)
+    run = float((b - a) @ lateral) or 1e-9
+    drops = np.zeros(BOTTOM_BINS)
+    for k in range(BOTTOM_BINS):
+        inside = (s >= edges[k]) & (s < edges[k + 1])
+        if inside.any():
+            t = ((edges[k] + edges[k + 1]) / 2 - float(a @ lateral)) / run
+            drops[k] = a[2] + t * (b[2] - a[2]) - float(towel[inside, 2].min())
+    deepest = float(drops.max())
+    if deepest <= 0.0:
+        return 0.0, 1.0
+    inner = drops[1:-1]
+    return float(np.median(drops)), float((inner.max() - inner.min()) / deepest)

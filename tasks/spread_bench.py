@@ -1,0 +1,214 @@
+"""``unfold-towel bench spread``: how far the robot's own "it is spread" can be trusted.
+
+The task ends DONE on :func:`~unfold_towel.tasks.spread.check_spread` alone, so a
+check fooled by a towel held at the wrong point is a false success on a real
+cell. Here the free gripper is sent, from simulation ground truth, to a chosen
+point of a towel hanging from a corner: a neighbouring corner (the one case
+that should pass), a point on a side a hand's width short of it, the opposite
+corner (what lowest-point regrasping takes), a point midway along a side, or
+a point inside the towel. Then, as the task would (carrying the towel into
+reach first when it must), it spreads the towel level with the holder to a
+side length believed from a noisy estimate, lets the cloth settle, takes a
+frame and asks the check. Ground truth says whether the towel really hangs
+from two neighbouring corners, spread and open (:meth:`SimWorld.judge`); the
+bench counts where the two disagree.
+"""
+
+from __future__ import annotations
+
+import sys
+from collections import Counter
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from unfold_towel.arms.carry import plan_carry
+from unfold_towel.arms.errors import PlanningError
+from unfold_towel.arms.grasp_plan import GraspPlan, GraspPlanner
+from unfold_towel.arms.ik import GraspPose
+from unfold_towel.arms.model import CellModel
+from unfold_towel.configs.cell import ArmName, CellConfig
+from unfold_towel.robots.interface import MotionStatus
+from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+from unfold_towel.tasks.approach import approach_directions
+from unfold_towel.tasks.spread import check_spread, plan_spread
+
+CASES = ("neighbour", "short_of_corner", "opposite", "mid_side", "inside")
+SPREAD_FRACTIONS = (1.0, 0.9, 0.8)
+"""As the task tries them for a believed corner."""
+
+
+@dataclass(frozen=True)
+class SpreadCase:
+    seed: int
+    case: str
+    outcome: str
+    """``checked``, or why the case never reached the check (unreachable, missed...)."""
+    neighbours_held: bool
+    """Ground truth after the spread: two neighbouring corners held, far enough apart."""
+    unfolded: bool
+    """Ground truth: that, and the towel hangs open below them (what the check should
+    say)."""
+    believed: bool
+    """The check said spread."""
+    reason: str
+
+
+def _target_ab(case: str, size: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float]:
+    """Where on the towel to grasp, in towel coordinates, and the side length the robot
+    would believe it spreads (the side the point lies on, else either)."""
+    side = int(rng.integers(2))  # 0: along the width to (w, 0); 1: along the height
+    length = float(size[side])
+    along = np.zeros(2)
+    if case == "neighbour":
+        along[side] = length
+    elif case == "short_of_corner":
+        along[side] = length - rng.uniform(0.07, 0.12)
+    elif case == "mid_side":
+        along[side] = rng.uniform(0.3, 0.7) * length
+    elif case == "opposite":
+        along = size.copy()
+    else:
+        along = rng.uniform(0.3, 0.7, size=2) * size
+    return along, length * rng.uniform(0.9, 1.05)
+
+
+_PLANNERS: dict[str, tuple[CellModel, GraspPlanner]] = {}
+
+
+def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
+    key = config.model_dump_json()
+    if key not in _PLANNERS:
+        model = CellModel.from_config(config)
+        _PLANNERS[key] = (model, GraspPlanner(model))
+    model, planner = _PLANNERS[key]
+    free, q = planner.holding_configuration()
+    holder: ArmName = config.hold.arm
+    world = SimWorld(config, model, q, seed)
+    cell = sim_cell(world)
+    rng = np.random.default_rng([seed, CASES.index(case)])
+    towel = world.cloth.towel
+    size = np.array([towel.width_m, towel.height_m])
+    target_ab, believed_side = _target_ab(case, size, rng)
+    vertex = int(np.argmin(np.linalg.norm(world.towel_ab - target_ab, axis=1)))
+    point = world.cloth.vertices()[vertex]
+
+    def done(outcome: str, reason: str) -> SpreadCase:
+        truth = world.judge()
+        return SpreadCase(seed, case, outcome, truth.neighbours_held, truth.unfolded, False, reason)
+
+    camera = config.camera.pose_in_base.xyz
+    timeout = config.task.motion_timeout_margin_s
+    plan = _grasp_plan(planner, free, world.q, point, camera)
+    if plan is None:
+        # As the task does: carry the towel into reach, let it settle, grasp from there.
+        floor = config.safety.workspace.z_range_m[0]
+        try:
+            carry = plan_carry(
+                planner,
+                holder,
+                world.q,
+                [point],
+                lambda p: approach_directions(p, camera),
+                max_drop_m=float(world.cloth.vertices()[:, 2].min()) - floor,
+            )
+        except PlanningError:
+            return done("unreachable", "no grasp plan to the point, nor after a carry")
+        move = carry.holder_trajectory
+        cell.arms[holder].execute(move).wait(move.duration_s + timeout)
+        world.advance(config.task.settle_s)
+        plan = _grasp_plan(planner, free, world.q, world.cloth.vertices()[vertex], camera)
+        if plan is None:
+            return done("unreachable", "carried, but the point settled out of reach")
+    to_grasp, retreat = plan.trajectory.split(3)
+    if cell.arms[free].execute(to_grasp).wait(to_grasp.duration_s + timeout) is not (
+        MotionStatus.SUCCEEDED
+    ):
+        return done("motion failed", "reach")
+    cell.grippers[free].close().wait(config.task.gripper_timeout_s)
+    if not cell.grippers[free].holding():
+        return done("missed", "the gripper closed on nothing")
+    cell.arms[free].execute(retreat).wait(retreat.duration_s + timeout)
+    try:
+        spread, _ = plan_spread(planner, free, world.q, believed_side, SPREAD_FRACTIONS, "spread")
+    except PlanningError as error:
+        return done("cannot spread", str(error))
+    cell.arms[free].execute(spread).wait(spread.duration_s + timeout)
+    world.advance(config.task.settle_s)
+    frame = cell.camera.capture(config.task.capture_timeout_s)
+    check = check_spread(
+        frame,
+        model.tcp_pose(world.q, holder),
+        model.tcp_pose(world.q, free),
+        cell.grippers[free].holding(),
+        believed_side,
+    )
+    truth = world.judge()
+    return SpreadCase(
+        seed, case, "checked", truth.neighbours_held, truth.unfolded, check.spread, check.reason
+    )
+
+
+def _grasp_plan(
+    planner: GraspPlanner, free: ArmName, q: np.ndarray, point: np.ndarray, camera: Any
+) -> GraspPlan | None:
+    for approach in approach_directions(point, camera):
+        try:
+            return planner.plan(free, GraspPose(point, approach), q)
+        except PlanningError:
+            continue
+    return None
+
+
+def _run(job: tuple[CellConfig, int, str]) -> SpreadCase:
+    try:
+        return run_case(*job)
+    except Exception as error:  # recorded per case rather than losing a long run
+        return SpreadCase(job[1], job[2], "error", False, False, False, repr(error))
+
+
+def run_spread_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -> dict[str, Any]:
+    corner_start = config.sim.model_copy(update={"start": "corner"})
+    config = config.model_copy(update={"sim": corner_start})
+    work = [(config, s, case) for s in range(seed, seed + count) for case in CASES]
+    cases: list[SpreadCase] = []
+    with ProcessPoolExecutor(max(jobs, 1)) as pool:
+        for result in pool.map(_run, work):
+            cases.append(result)
+            print(
+                f"[{len(cases)}/{len(work)}] seed {result.seed} {result.case}: {result.outcome}, "
+                f"truth {'spread' if result.unfolded else 'not spread'}, "
+                f"check {'spread' if result.believed else 'not spread'}: {result.reason}",
+                file=sys.stderr,
+                flush=True,
+            )
+    checked = [c for c in cases if c.outcome == "checked"]
+    tp = sum(c.unfolded and c.believed for c in checked)
+    fp = sum(c.believed and not c.unfolded for c in checked)
+    fn = sum(c.unfolded and not c.believed for c in checked)
+    tn = len(checked) - tp - fp - fn
+    return {
+        "seed": seed,
+        "count": count,
+        "checked": len(checked),
+        "true_spread": tp,
+        "false_spread": fp,
+        "missed_spread": fn,
+        "true_not_spread": tn,
+        "precision": round(tp / (tp + fp), 4) if tp + fp else None,
+        "recall": round(tp / (tp + fn), 4) if tp + fn else None,
+        "per_case": {
+            case: {
+                "checked": sum(c.case == case for c in checked),
+                "neighbours_held": sum(c.case == case and c.neighbours_held for c in checked),
+                "truly_spread": sum(c.case == case and c.unfolded for c in checked),
+                "check_says_spread": sum(c.case == case and c.believed for c in checked),
+                "not_checked": dict(
+                    Counter(c.outcome for c in cases if c.case == case and c.outcome != "checked")
+                ),
+            }
+            for case in CASES
+        },
+        "cases": [asdict(c) for c in cases],
+    }
