@@ -4,8 +4,9 @@ Each seed is one scenario (towel size, how it hangs, sensor noise); the same
 scenarios run twice in one command, once with the topology strategy and once
 with the baseline (lowest-point regrasping, no topology), so the two columns
 compare like with like. Success is what the simulation says at the end (two
-neighbouring corners held and spread), never what the robot believes; how
-often the robot's belief was wrong is reported beside it.
+neighbouring corners held, spread, the towel hanging open below them), never
+what the robot believes; how often the robot's belief was wrong is reported
+beside it, and how often the right corners were held with the towel not open.
 """
 
 from __future__ import annotations
@@ -32,7 +33,9 @@ class Episode:
     strategy: str
     result: str
     unfolded: bool
-    """Ground truth at the end."""
+    """Ground truth at the end: two neighbouring corners held, spread, hanging open."""
+    neighbours_held: bool
+    """Ground truth at the end: two neighbouring corners held and spread, open or not."""
     believed: bool
     """The robot ended in DONE."""
     regrasps: int
@@ -62,6 +65,7 @@ def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
         strategy=strategy.value,
         result=outcome.state.value,
         unfolded=judgement.unfolded,
+        neighbours_held=judgement.neighbours_held,
         believed=outcome.state is State.DONE,
         regrasps=outcome.regrasps,
         episode_s=outcome.duration_s,
@@ -80,12 +84,13 @@ def _run(job: _Job) -> Episode:
         return run_episode(*job)
     except Exception as error:  # reported per episode, with its message
         _, seed, strategy = job
-        return Episode(seed, strategy.value, "error", False, False, 0, 0.0, 0.0, repr(error))
+        return Episode(seed, strategy.value, "error", False, False, False, 0, 0.0, 0.0, repr(error))
 
 
 def summarise(episodes: list[Episode]) -> dict[str, Any]:
     return {
         "success_rate": round(sum(e.unfolded for e in episodes) / len(episodes), 4),
+        "neighbours_held_rate": round(sum(e.neighbours_held for e in episodes) / len(episodes), 4),
         "mean_regrasps": round(statistics.fmean(e.regrasps for e in episodes), 3),
         "median_episode_s": round(statistics.median(e.episode_s for e in episodes), 2),
         "believed_unfolded_rate": round(sum(e.believed for e in episodes) / len(episodes), 4),

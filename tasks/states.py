@@ -30,6 +30,7 @@ class State(Enum):
     CHECK = "check"
     HANDOVER = "handover"
     TURN = "turn"
+    CARRY = "carry"
     TAUT = "taut"
     VIEW = "view"
     PRESENT = "present"
@@ -49,8 +50,11 @@ TRANSITIONS: dict[State, frozenset[State]] = {
     State.START: frozenset({State.CAPTURE, State.ABORTED}),
     State.CAPTURE: frozenset({State.INFER, State.CAPTURE, State.PLANNED, State.ABORTED}),
     State.INFER: frozenset({State.PLAN, State.CAPTURE, State.NOT_UNFOLDED, State.ABORTED}),
-    State.PLAN: frozenset({State.REACH, State.TURN, State.NOT_UNFOLDED, State.ABORTED}),
+    State.PLAN: frozenset(
+        {State.REACH, State.CARRY, State.TURN, State.NOT_UNFOLDED, State.ABORTED}
+    ),
     State.TURN: frozenset({State.CAPTURE, State.ABORTED}),
+    State.CARRY: frozenset({State.CAPTURE, State.ABORTED}),
     State.REACH: frozenset({State.CLOSE, State.ABORTED}),
     State.CLOSE: frozenset({State.RETREAT, State.ABORTED}),
     State.RETREAT: frozenset({State.CHECK, State.ABORTED}),

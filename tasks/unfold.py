@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from enum import Enum
 
 import numpy as np
+from unfold_towel.arms.carry import plan_carry
 from unfold_towel.arms.errors import PlanningError
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.ik import GraspPose
@@ -27,12 +28,13 @@ from unfold_towel.errors import HardwareError, PerceptionError, SafetyError, Top
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, transform_points, view_axes
 from unfold_towel.robots.interface import Cell, Motion, MotionStatus
+from unfold_towel.tasks.approach import approach_directions
 from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.infer import Inference, infer
 from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
-from unfold_towel.tasks.spread import check_spread, spread_poses
+from unfold_towel.tasks.spread import check_spread, plan_spread
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.topology.grasp import ranked_targets
 
@@ -85,13 +87,12 @@ class UnfoldTask:
         self.regrasps = 0
         self.grasps = 0
         self._turned_for = -1
+        self._carried_for = -1
+        """The grasp count for which the towel was already carried into reach."""
         """The step index whose frame already shows the towel turned."""
         self.capture_failures = 0
         self.fault = False
         self.reason = ""
-        self.home: dict[ArmName, FloatArray] = {
-            arm: model.arms[arm].home for arm in ("left", "right")
-        }
         self._motion: Motion | None = None
         self._deadline = 0.0
         self._settle_until = 0.0
@@ -114,6 +115,7 @@ class UnfoldTask:
             State.CHECK: self._check,
             State.HANDOVER: self._handover,
             State.TURN: self._turn,
+            State.CARRY: self._carry,
             State.TAUT: self._taut,
             State.VIEW: self._view,
             State.PRESENT: self._present,
@@ -187,6 +189,7 @@ class UnfoldTask:
             State.RETURN,
             State.PRESENT,
             State.TURN,
+            State.CARRY,
         ):
             return self._deadline + task.motion_timeout_margin_s + task.settle_s
         if self.state in (State.CLOSE, State.RELEASE, State.HANDOVER):
@@ -366,7 +369,9 @@ class UnfoldTask:
         errors: list[str] = []
         while self._candidates:
             candidate = self._candidates.pop(0)
-            for approach in self._approaches(candidate.point_in_base):
+            for approach in approach_directions(
+                candidate.point_in_base, self.config.camera.pose_in_base.xyz
+            ):
                 try:
                     plan = self.planner.plan(
                         self.free, GraspPose(candidate.point_in_base, approach), q
@@ -389,6 +394,11 @@ class UnfoldTask:
                     f"{to_grasp.duration_s:.1f} s"
                 )
         last = errors[-1] if errors else "no candidate"
+        if self._carried_for != self.grasps:
+            self._carried_for = self.grasps
+            carried = self._start_carry(step)
+            if carried is not None:
+                return carried
         tried_lowest = bool(step.candidates) and step.candidates[-1].handover
         if self._turned_for != step.index and not tried_lowest:
             # Out of reach on this side: turn the far side of the towel to the free arm.
@@ -408,6 +418,41 @@ class UnfoldTask:
             return None
         step.outcome = "no reachable grasp"
         return State.NOT_UNFOLDED, f"no reachable grasp among the candidates (last: {last})"
+
+    def _start_carry(self, step: StepRecord) -> tuple[State, str] | None:
+        """Move the towel with the holder to where the free arm can grasp one of this
+        step's candidates, no lower than keeps it above the workspace's floor; None when no
+        such move exists. The next step looks again from there."""
+        q = self._q_cell()
+        try:
+            lowest_z = float(self._lowest(step).point_in_base[2])
+        except PerceptionError:
+            lowest_z = float(self.model.tcp_pose(q, self.holder)[2, 3])
+        floor = self.config.safety.workspace.z_range_m[0]
+        camera = self.config.camera.pose_in_base.xyz
+        try:
+            carry = plan_carry(
+                self.planner,
+                self.holder,
+                q,
+                [c.point_in_base for c in step.candidates],
+                lambda point: approach_directions(point, camera),
+                max_drop_m=lowest_z - floor,
+            )
+        except PlanningError:
+            return None
+        self._execute(self.holder, carry.holder_trajectory, "carry")
+        self._settle_until = -1.0
+        return State.CARRY, (
+            f"no target within reach; carrying the towel by "
+            f"{np.round(carry.offset_m, 2).tolist()} m into the {self.free} arm's reach"
+        )
+
+    def _carry(self) -> tuple[State, str] | None:
+        settled, abort = self._motion_settled("carry")
+        if not settled:
+            return abort
+        return State.CAPTURE, "towel carried into reach and settled"
 
     def _start_turn(self, why: str) -> tuple[State, str]:
         """Turn the holder's last joint (about the vertical for a downward TCP) by half a
@@ -434,14 +479,6 @@ class UnfoldTask:
         if not settled:
             return abort
         return State.CAPTURE, "towel turned half a revolution and settled"
-
-    def _approaches(self, point: FloatArray) -> list[FloatArray]:
-        """Approach directions to try, from behind the towel towards the camera first."""
-        towards, lateral = view_axes(point, self.config.camera.pose_in_base.xyz)
-        down = np.array([0.0, 0.0, -1.0])
-        raw = [towards, towards + 0.6 * lateral, towards - 0.6 * lateral, towards + 0.6 * down]
-        raw += [lateral, -lateral, down]
-        return [r / np.linalg.norm(r) for r in raw]
 
     def _reach(self) -> tuple[State, str] | None:
         result = self._wait(State.CLOSE, "reach")
@@ -492,32 +529,17 @@ class UnfoldTask:
     def _start_spread(
         self, state: State, fractions: tuple[float, ...], length_m: float
     ) -> tuple[State, str]:
-        """Draw the free gripper level with the holder, ``length_m`` away across the view,
-        or the largest fraction of it the arm can reach."""
-        q = self._q_cell()
-        holder_tcp = self.model.tcp_pose(q, self.holder)
-        free_tcp = self.model.tcp_pose(q, self.free)
-        free_base = self.model.frame_pose(q, self.config.arms[self.free].base_link)[:3, 3]
-        camera = np.asarray(self.config.camera.pose_in_base.xyz)
-        errors: list[str] = []
-        options = [
-            (plan, fraction, target)
-            for plan in (self.planner.plan_to_pose, self.planner.plan_to_pose_via_home)
-            for fraction in fractions
-            for target in spread_poses(holder_tcp, free_tcp, free_base, camera, fraction * length_m)
-        ]
-        for plan, fraction, target in options:
-            try:
-                trajectory = plan(self.free, target, q, state.value)
-            except PlanningError as error:
-                errors.append(str(error))
-                continue
-            self._execute(self.free, trajectory, state.value)
-            what = "believed corner; spreading" if state is State.SPREAD else "drawing taut"
-            return state, f"{what} to {fraction * length_m:.2f} m"
-        self._after_return = State.CAPTURE
-        self._start_release()
-        return State.RELEASE, f"cannot {state.value}: {errors[-1]}; release and regrasp"
+        try:
+            trajectory, distance = plan_spread(
+                self.planner, self.free, self._q_cell(), length_m, fractions, state.value
+            )
+        except PlanningError as error:
+            self._after_return = State.CAPTURE
+            self._start_release()
+            return State.RELEASE, f"cannot {state.value}: {error}; release and regrasp"
+        self._execute(self.free, trajectory, state.value)
+        what = "believed corner; spreading" if state is State.SPREAD else "drawing taut"
+        return state, f"{what} to {distance:.2f} m"
 
     def _taut(self) -> tuple[State, str] | None:
         assert self._motion is not None
@@ -629,7 +651,7 @@ class UnfoldTask:
 
     def _start_return(self) -> None:
         q = self._q_cell()
-        trajectory = self.planner.plan_move(self.free, self.home[self.free], q, "to home")
+        trajectory = self.planner.plan_home(self.free, q)
         self._execute(self.free, trajectory, "return")
         self._settle_until = -1.0
 

@@ -40,6 +40,9 @@ NEIGHBOUR_WITHIN_M = 0.05
 SPREAD_FRACTION = 0.8
 """Two held neighbouring corners count as spread when this far apart, as a fraction of
 the side between them."""
+OPEN_FRACTION = 0.7
+"""A towel spread between two corners hangs open when its other corners are this far
+below the grippers, as a fraction of the other side's length."""
 
 
 @dataclass
@@ -81,8 +84,13 @@ class Judgement:
 
     corners_held: dict[str, str | None]
     """Per arm, the towel corner ("held", "neighbour_a", ...) its gripper pinches, if any."""
-    unfolded: bool
+    neighbours_held: bool
     """Two neighbouring corners held, at least SPREAD_FRACTION of their side apart."""
+    unfolded: bool
+    """That, and the towel hangs open below them: both other corners at least
+    OPEN_FRACTION of the other side below the grippers. Holding the right corners is not
+    enough: a fold pinched in with a corner, or a towel twisted about the line between
+    the grippers, keeps it bunched up."""
     on_floor: bool
 
 
@@ -312,22 +320,27 @@ class SimWorld:
                 ).min(axis=0)
                 k = int(np.argmin(distance))
                 held[arm] = names[k] if distance[k] <= NEIGHBOUR_WITHIN_M else None
-        unfolded = False
+        spread = hangs_open = False
         left, right = held.get("left"), held.get("right")
+        vertices = self.cloth.vertices()
         if left is not None and right is not None and left != right:
             a, b = names.index(left), names.index(right)
             if bin(a ^ b).count("1") == 1:  # corners sharing a side differ in one bit
-                side = size[0] if (a ^ b) == 1 else size[1]
-                apart = np.linalg.norm(
-                    self.cell.tcp_pose(self.q, "left")[:3, 3]
-                    - self.cell.tcp_pose(self.q, "right")[:3, 3]
-                )
-                unfolded = bool(apart >= SPREAD_FRACTION * side)
-        vertices = self.cloth.vertices()
+                side, other = (size[0], size[1]) if (a ^ b) == 1 else (size[1], size[0])
+                tcps = [self.cell.tcp_pose(self.q, arm)[:3, 3] for arm in ("left", "right")]
+                spread = bool(np.linalg.norm(tcps[0] - tcps[1]) >= SPREAD_FRACTION * side)
+                free_corners = [k for k in range(4) if k not in (a, b)]
+                corner_vertices = [
+                    int(np.argmin(np.linalg.norm(self.towel_ab - corners_ab[k], axis=1)))
+                    for k in free_corners
+                ]
+                line_z = (tcps[0][2] + tcps[1][2]) / 2
+                drops = line_z - vertices[corner_vertices, 2]
+                hangs_open = bool(np.all(drops >= OPEN_FRACTION * other))
         on_floor = not any(self.holding(arm) for arm in self.config.arms) or bool(
             vertices[:, 2].max() < 0.05
         )
-        return Judgement(held, unfolded, on_floor)
+        return Judgement(held, spread, spread and hangs_open, on_floor)
 
 
 class SimArm:

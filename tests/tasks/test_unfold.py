@@ -2,15 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable, Sequence
 from typing import Literal
 
 import numpy as np
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import CellConfig, FaultConfig, SimConfig, TaskConfig
-from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+from unfold_towel.frame import DepthFrame
+from unfold_towel.robots.sim.backend import Judgement, SimWorld, sim_cell
+from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Outcome
-from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State
+from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.tasks.unfold import EXIT_FAULT, UnfoldTask
 
 
@@ -25,6 +28,8 @@ def run_scenario(
     style: Literal["random", "clean", "pinched_fold", "flap_behind"] = "random",
     settle_s: float = 1.0,
     start: Literal["corner", "random_point"] = "corner",
+    observers: Sequence[TaskObserver] = (),
+    on_world: Callable[[SimWorld], None] | None = None,
 ) -> tuple[Outcome, SimWorld]:
     """A small towel on a 5 cm grid, so a scenario takes seconds. In seed 7 the free arm
     can reach the first grasp candidates, so the faults of moving parts can strike."""
@@ -35,7 +40,11 @@ def run_scenario(
     small = config.model_copy(update={"sim": sim, "task": patience})
     _, q = planner.holding_configuration()
     world = SimWorld(small, planner.cell, q, seed)
-    task = UnfoldTask(small, planner.cell, planner, sim_cell(world), max_regrasps)
+    if on_world is not None:
+        on_world(world)
+    task = UnfoldTask(
+        small, planner.cell, planner, sim_cell(world), max_regrasps, observers=observers
+    )
     return task.run(), world
 
 
@@ -50,23 +59,50 @@ def _assert_safe(world: SimWorld, outcome: Outcome) -> None:
     assert not world._motions
 
 
-def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners(
+class _JudgeAtVerify(TaskObserver):
+    """Ground truth when the frame the robot's spread check decides on is taken."""
+
+    def __init__(self) -> None:
+        self.world: SimWorld | None = None
+        self.state = State.START
+        self.verdicts: list[Judgement] = []
+
+    def transition(self, transition: Transition) -> None:
+        self.state = transition.target
+
+    def captured(self, frame: DepthFrame) -> None:
+        if self.state is State.VERIFY and self.world is not None:
+            self.verdicts.append(self.world.judge())
+
+
+def test_the_spread_check_turns_down_right_corners_on_a_towel_hanging_twisted(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
     """Seed 2, a clean hang of a 0.39 x 0.31 m towel: the first grasp is short of the
-    corner by the robot's estimate, so the side is drawn taut, let go, and the regrasp
-    takes the corner. Judged by ground truth, not by the robot's belief."""
-    outcome, world = run_scenario(
-        config, planner, seed=2, max_regrasps=3, size=None, style="clean", settle_s=1.5
+    corner by the robot's estimate, so the side is drawn taut and let go; the regrasp
+    takes the neighbouring corner, but the towel hangs twisted below the grippers. Ground
+    truth says not unfolded, and the check, which used to end this run DONE, agrees."""
+    judge = _JudgeAtVerify()
+    outcome, _ = run_scenario(
+        config,
+        planner,
+        seed=2,
+        max_regrasps=1,
+        size=None,
+        style="clean",
+        settle_s=1.5,
+        observers=[judge],
+        on_world=lambda world: setattr(judge, "world", world),
     )
-    assert outcome.state is State.DONE
-    assert outcome.exit_code == 0
-    assert outcome.regrasps == 1
-    judgement = world.judge()
-    assert judgement.unfolded
-    assert judgement.corners_held["left"] == "held"
-    assert judgement.corners_held["right"] in ("neighbour_a", "neighbour_b")
     assert ("check", "taut") in _path(outcome)
+    assert ("check", "spread") in _path(outcome)
+    truth = judge.verdicts[0]
+    assert truth.corners_held["left"] == "held"
+    assert truth.corners_held["right"] in ("neighbour_a", "neighbour_b")
+    assert truth.neighbours_held
+    assert not truth.unfolded
+    assert ("verify", "release") in _path(outcome)
+    assert outcome.state is not State.DONE
 
 
 def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
