@@ -32,9 +32,11 @@ from unfold_towel.configs.cell import ArmName, CellConfig
 from unfold_towel.robots.interface import MotionStatus
 from unfold_towel.robots.sim.backend import SimWorld, sim_cell
 from unfold_towel.tasks.approach import approach_directions
-from unfold_towel.tasks.spread import check_spread, plan_spread
+from unfold_towel.tasks.spread import TOP_STRAIGHT_FRACTION, check_spread, plan_spread
 
 CASES = ("neighbour", "short_of_corner", "opposite", "mid_side", "inside")
+TAUT_TOP_OUTSIDE_FRACTION = 0.03
+"""The baseline check's allowance for cloth beyond the grippers."""
 SPREAD_FRACTIONS = (1.0, 0.9, 0.8)
 """As the task tries them for a believed corner."""
 
@@ -53,6 +55,9 @@ class SpreadCase:
     believed: bool
     """The check said spread."""
     reason: str
+    taut_top_believed: bool = False
+    """The baseline, the check as it was before it looked at the bottom: a taut top edge
+    and under 3% of the cloth beyond the grippers."""
 
 
 def _target_ab(case: str, size: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, float]:
@@ -145,8 +150,19 @@ def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
         believed_side,
     )
     truth = world.judge()
+    taut_top = (
+        check.top_straight_fraction >= TOP_STRAIGHT_FRACTION
+        and check.outside_fraction <= TAUT_TOP_OUTSIDE_FRACTION
+    )
     return SpreadCase(
-        seed, case, "checked", truth.neighbours_held, truth.unfolded, check.spread, check.reason
+        seed,
+        case,
+        "checked",
+        truth.neighbours_held,
+        truth.unfolded,
+        check.spread,
+        check.reason,
+        taut_top,
     )
 
 
@@ -168,6 +184,20 @@ def _run(job: tuple[CellConfig, int, str]) -> SpreadCase:
         return SpreadCase(job[1], job[2], "error", False, False, False, repr(error))
 
 
+def _confusion(checked: list[SpreadCase], said: list[bool]) -> dict[str, Any]:
+    tp = sum(c.unfolded and b for c, b in zip(checked, said, strict=True))
+    fp = sum(b and not c.unfolded for c, b in zip(checked, said, strict=True))
+    fn = sum(c.unfolded and not b for c, b in zip(checked, said, strict=True))
+    return {
+        "true_spread": tp,
+        "false_spread": fp,
+        "missed_spread": fn,
+        "true_not_spread": len(checked) - tp - fp - fn,
+        "precision": round(tp / (tp + fp), 4) if tp + fp else None,
+        "recall": round(tp / (tp + fn), 4) if tp + fn else None,
+    }
+
+
 def run_spread_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -> dict[str, Any]:
     corner_start = config.sim.model_copy(update={"start": "corner"})
     config = config.model_copy(update={"sim": corner_start})
@@ -184,20 +214,12 @@ def run_spread_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -
                 flush=True,
             )
     checked = [c for c in cases if c.outcome == "checked"]
-    tp = sum(c.unfolded and c.believed for c in checked)
-    fp = sum(c.believed and not c.unfolded for c in checked)
-    fn = sum(c.unfolded and not c.believed for c in checked)
-    tn = len(checked) - tp - fp - fn
     return {
         "seed": seed,
         "count": count,
         "checked": len(checked),
-        "true_spread": tp,
-        "false_spread": fp,
-        "missed_spread": fn,
-        "true_not_spread": tn,
-        "precision": round(tp / (tp + fp), 4) if tp + fp else None,
-        "recall": round(tp / (tp + fn), 4) if tp + fn else None,
+        **_confusion(checked, [c.believed for c in checked]),
+        "baseline_taut_top": _confusion(checked, [c.taut_top_believed for c in checked]),
         "per_case": {
             case: {
                 "checked": sum(c.case == case for c in checked),

@@ -45,3 +45,5 @@ def test_the_bench_counts_every_case_once(config: CellConfig) -> None:
     assert checked + not_checked == len(CASES)
     confusion = ("true_spread", "false_spread", "missed_spread", "true_not_spread")
     assert sum(result[key] for key in confusion) == checked
+    baseline = result["baseline_taut_top"]
+    assert sum(baseline[key] for key in confusion) == checked
