@@ -55,6 +55,8 @@ class SpreadCase:
     believed: bool
     """The check said spread."""
     reason: str
+    carried: bool = False
+    """The point was out of the free arm's reach until the holder carried the towel."""
     taut_top_believed: bool = False
     """The baseline, the check as it was before it looked at the bottom: a taut top edge
     and under 3% of the cloth beyond the grippers."""
@@ -99,9 +101,13 @@ def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
     vertex = int(np.argmin(np.linalg.norm(world.towel_ab - target_ab, axis=1)))
     point = world.cloth.vertices()[vertex]
 
+    carried = False
+
     def done(outcome: str, reason: str) -> SpreadCase:
         truth = world.judge()
-        return SpreadCase(seed, case, outcome, truth.neighbours_held, truth.unfolded, False, reason)
+        return SpreadCase(
+            seed, case, outcome, truth.neighbours_held, truth.unfolded, False, reason, carried
+        )
 
     camera = config.camera.pose_in_base.xyz
     timeout = config.task.motion_timeout_margin_s
@@ -120,7 +126,7 @@ def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
             )
         except PlanningError:
             return done("unreachable", "no grasp plan to the point, nor after a carry")
-        move = carry.holder_trajectory
+        move, carried = carry.holder_trajectory, True
         cell.arms[holder].execute(move).wait(move.duration_s + timeout)
         world.advance(config.task.settle_s)
         plan = _grasp_plan(planner, free, world.q, world.cloth.vertices()[vertex], camera)
@@ -162,6 +168,7 @@ def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
         truth.unfolded,
         check.spread,
         check.reason,
+        carried,
         taut_top,
     )
 
@@ -226,6 +233,7 @@ def run_spread_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -
                 "neighbours_held": sum(c.case == case and c.neighbours_held for c in checked),
                 "truly_spread": sum(c.case == case and c.unfolded for c in checked),
                 "check_says_spread": sum(c.case == case and c.believed for c in checked),
+                "carried_into_reach": sum(c.case == case and c.carried for c in cases),
                 "not_checked": dict(
                     Counter(c.outcome for c in cases if c.case == case and c.outcome != "checked")
                 ),
