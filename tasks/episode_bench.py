@@ -45,15 +45,21 @@ class Episode:
     reason: str
 
 
-_PLANNERS: dict[str, tuple[CellModel, GraspPlanner]] = {}
+_PLANNERS: dict[str, GraspPlanner] = {}
+
+
+def planner_for(config: CellConfig) -> GraspPlanner:
+    """One planner per cell and worker process: building the model and its collision
+    pairs costs more than a short simulated run."""
+    key = config.model_dump_json()
+    if key not in _PLANNERS:
+        _PLANNERS[key] = GraspPlanner(CellModel.from_config(config))
+    return _PLANNERS[key]
 
 
 def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
-    key = config.model_dump_json()
-    if key not in _PLANNERS:
-        model = CellModel.from_config(config)
-        _PLANNERS[key] = (model, GraspPlanner(model))
-    model, planner = _PLANNERS[key]
+    planner = planner_for(config)
+    model = planner.cell
     started = time.perf_counter()
     _, q = planner.holding_configuration()
     world = SimWorld(config, model, q, seed)

@@ -27,11 +27,11 @@ from unfold_towel.arms.carry import plan_carry
 from unfold_towel.arms.errors import PlanningError
 from unfold_towel.arms.grasp_plan import GraspPlan, GraspPlanner
 from unfold_towel.arms.ik import GraspPose
-from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import ArmName, CellConfig
 from unfold_towel.robots.interface import MotionStatus
 from unfold_towel.robots.sim.backend import SimWorld, sim_cell
 from unfold_towel.tasks.approach import approach_directions
+from unfold_towel.tasks.episode_bench import planner_for
 from unfold_towel.tasks.spread import TOP_STRAIGHT_FRACTION, check_spread, plan_spread
 
 CASES = ("neighbour", "short_of_corner", "opposite", "mid_side", "inside")
@@ -81,15 +81,9 @@ def _target_ab(case: str, size: np.ndarray, rng: np.random.Generator) -> tuple[n
     return along, length * rng.uniform(0.9, 1.05)
 
 
-_PLANNERS: dict[str, tuple[CellModel, GraspPlanner]] = {}
-
-
 def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
-    key = config.model_dump_json()
-    if key not in _PLANNERS:
-        model = CellModel.from_config(config)
-        _PLANNERS[key] = (model, GraspPlanner(model))
-    model, planner = _PLANNERS[key]
+    planner = planner_for(config)
+    model = planner.cell
     free, q = planner.holding_configuration()
     holder: ArmName = config.hold.arm
     world = SimWorld(config, model, q, seed)
