@@ -21,6 +21,9 @@ BoolImage = npt.NDArray[np.bool_]
 
 SEED_WINDOW_PX = 12
 """Half-width of the window below the grasp pixel where the towel must show."""
+SEED_SEARCH_M = 0.12
+"""Failing that, how far from the grasp pixel the nearest cloth may lie: a gripper held
+tilted, or cloth bunched round its fingers, hangs the towel beside the fingertips."""
 MEDIAN_KERNEL_PX = 5
 COARSE_STEP = 4
 ROI_MARGIN_PX = 8
@@ -287,7 +290,8 @@ def _seed_window(
     px_per_m: float,
     half: int,
 ) -> npt.NDArray[np.int32]:
-    """Labels just below the grasp pixel, past the fingertips."""
+    """Labels just below the grasp pixel, past the fingertips; else the label of the
+    surface nearest the grasp pixel within SEED_SEARCH_M of it (none when there is none)."""
     step = np.array([down[0], down[1]]) / max(np.hypot(down[0], down[1]), 1e-9)
     centre = np.array([gu, gv]) + step * (0.04 * px_per_m + half)
     u, v = round(centre[0]), round(centre[1])
@@ -296,7 +300,19 @@ def _seed_window(
         max(v - half, 0) : min(v + half + 1, h), max(u - half, 0) : min(u + half + 1, w)
     ]
     result: npt.NDArray[np.int32] = window.ravel()
-    return result
+    if (result > 0).any():
+        return result
+    reach = max(round(SEED_SEARCH_M * px_per_m), 1)
+    u0, v0 = max(round(gu) - reach, 0), max(round(gv) - reach, 0)
+    around = labels[v0 : min(round(gv) + reach + 1, h), u0 : min(round(gu) + reach + 1, w)]
+    rows, cols = np.nonzero(around)
+    if rows.size == 0:
+        return result
+    distance_sq = (cols + u0 - gu) ** 2 + (rows + v0 - gv) ** 2
+    nearest = int(np.argmin(distance_sq))
+    if distance_sq[nearest] > reach**2:
+        return result
+    return np.array([around[rows[nearest], cols[nearest]]], dtype=np.int32)
 
 
 def _grasp_point_from_depth(frame: DepthFrame, grasp_pixel: tuple[float, float]) -> FloatArray:

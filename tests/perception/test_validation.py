@@ -4,13 +4,17 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Callable
+from pathlib import Path
 
+import cv2
 import numpy as np
 import pytest
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.errors import PerceptionError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.perception.detect import detect_features
+from unfold_towel.perception.params import PerceptionParams
+from unfold_towel.perception.segmentation import segment_towel
 from unfold_towel.robots.sim.depth_camera import capture
 from unfold_towel.robots.sim.layered import layered_frame, static_view
 from unfold_towel.tasks.hold import grasp_from_cell
@@ -67,3 +71,25 @@ def test_no_towel_in_view(config: CellConfig, grasp: tuple[float, float]) -> Non
     empty = capture(static_view(config), config.camera, np.random.default_rng(0), 0.0)
     with pytest.raises(PerceptionError, match="no towel in view"):
         detect_features(empty, grasp)
+
+
+
+def test_a_towel_hanging_beside_the_fingertips_is_found(config: CellConfig) -> None:
+    """A simulated frame (episode seed 1003, after a handover): the right gripper presents
+    the towel tilted with the cloth bunched round its fingers, so that nothing lies
+    straight below the fingertips; the towel hangs a few centimetres beside them. The
+    grasp pixel and point are the TCP's through forward kinematics, as the task gives
+    them. Depth was saved in millimetres."""
+    png = Path(__file__).parent / "data" / "tilted_hold_depth_mm.png"
+    depth = cv2.imread(str(png), cv2.IMREAD_UNCHANGED).astype(np.float32) / 1000.0
+    camera = config.camera
+    frame = DepthFrame(
+        depth, camera.camera_info.intrinsics, camera.pose_in_base.matrix, camera.frame_id, 0.0
+    )
+    grasp, point = (282.67, 92.38), np.array([-0.1001, -0.3999, 1.5501])
+    towel = segment_towel(frame, grasp, point, PerceptionParams()).mask
+    rows, cols = np.nonzero(towel)
+    assert towel.sum() > 3000
+    assert rows.min() < grasp[1] + 20
+    assert cols.mean() < grasp[0]
+    assert detect_features(frame, grasp, point).edges
