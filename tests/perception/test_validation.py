@@ -73,7 +73,6 @@ def test_no_towel_in_view(config: CellConfig, grasp: tuple[float, float]) -> Non
         detect_features(empty, grasp)
 
 
-
 def test_a_towel_hanging_beside_the_fingertips_is_found(config: CellConfig) -> None:
     """A simulated frame (episode seed 1003, after a handover): the right gripper presents
     the towel tilted with the cloth bunched round its fingers, so that nothing lies
