@@ -80,7 +80,9 @@ def test_a_towel_hanging_beside_the_fingertips_is_found(config: CellConfig) -> N
     grasp pixel and point are the TCP's through forward kinematics, as the task gives
     them. Depth was saved in millimetres."""
     png = Path(__file__).parent / "data" / "tilted_hold_depth_mm.png"
-    depth = cv2.imread(str(png), cv2.IMREAD_UNCHANGED).astype(np.float32) / 1000.0
+    millimetres = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
+    assert millimetres is not None, f"cannot read {png}"
+    depth = millimetres.astype(np.float32) / 1000.0
     camera = config.camera
     frame = DepthFrame(
         depth, camera.camera_info.intrinsics, camera.pose_in_base.matrix, camera.frame_id, 0.0
