@@ -48,7 +48,7 @@ NEAR_SQUARE = 1.06
 SWAPPED = {"upper": "left", "left": "upper", "right": "lower", "lower": "right", "fold": "fold"}
 COVERED_FRACTION = 0.7
 OUT_OF_VIEW_PX = 6
-BASELINES = ("lowest_point", "highest_outline", "random_outline")
+BASELINES = ("lowest_point", "highest_outline", "random_outline", "widest_outline")
 
 
 @dataclass(frozen=True)
@@ -126,7 +126,7 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
         oracle = float(pool[1].min())
         if result.grasp is not None:
             excess.append(100.0 * (_corner_distance(truth, result.grasp.pixel) - oracle))
-        for name, choice in _baseline_choices(truth, pool, rng).items():
+        for name, choice in _baseline_choices(truth, pool, pixel, rng).items():
             baseline_excess[name].append(100.0 * (choice - oracle))
     return TopologyBench(
         source=source,
@@ -237,9 +237,16 @@ def _pinchable(
 
 
 def _baseline_choices(
-    truth: FrameTruth, pool: tuple[FloatArray, FloatArray, FloatArray], rng: np.random.Generator
+    truth: FrameTruth,
+    pool: tuple[FloatArray, FloatArray, FloatArray],
+    grasp_pixel: FloatArray,
+    rng: np.random.Generator,
 ) -> dict[str, float]:
-    """Each baseline's pick, as its distance to the nearer corner next to the held one."""
+    """Each baseline's pick, as its distance to the nearer corner next to the held one.
+
+    ``widest_outline`` is the outline point farthest to the side of the grasp pixel: a
+    rectangle hanging free from a corner hangs its diagonal plumb and its two
+    neighbouring corners out at its widest, however it is folded elsewhere."""
     pixels, distances, _ = pool
     rows, cols = np.nonzero(truth.towel_mask)
     lowest = int(np.argmax(rows))
@@ -247,6 +254,7 @@ def _baseline_choices(
         "lowest_point": _corner_distance(truth, (float(cols[lowest]), float(rows[lowest]))),
         "highest_outline": float(distances[int(np.argmin(pixels[:, 1]))]),
         "random_outline": float(distances[int(rng.integers(len(distances)))]),
+        "widest_outline": float(distances[int(np.argmax(np.abs(pixels[:, 0] - grasp_pixel[0])))]),
     }
 
 
