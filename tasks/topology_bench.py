@@ -26,7 +26,8 @@ from unfold_towel.errors import PerceptionError, TopologyError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, project_onto_polyline, values_along_polyline
 from unfold_towel.perception.detect import detect_features
-from unfold_towel.perception.features import TowelFeatures
+from unfold_towel.perception.features import EdgeKind, TowelFeatures
+from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M
 from unfold_towel.robots.sim.sources import simulated_frame
 from unfold_towel.robots.sim.truth import EdgeTruth, FrameTruth
 from unfold_towel.tasks.drawn_features import fan_features, flapped_features
@@ -71,6 +72,14 @@ class TopologyBench:
     """Per-pixel towel coordinates (detected features) against the truth."""
     median_ms: float
     """Topology alone, per frame, on detected features."""
+    widest_detected_excess_cm_median: float
+    widest_detected_excess_cm_p90: float
+    """The same for ``widest_outline`` picked from perception's silhouette instead of the
+    true outline, in the frames with a grasp target."""
+    within_5cm_rate: dict[str, float]
+    """In the frames with a grasp target, how often each pick lies within 5 cm of a
+    neighbouring corner on the towel, where the judge counts that corner held; for the
+    oracle, how often such a point is in view and pinchable at all."""
     twelve_layers_ms: float
     """Median analysis time of a drawn towel with 12 layers, each placed by its folding
     axis (11 flaps folded over its outline)."""
@@ -90,6 +99,8 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
     correct_gt = correct_detected = judged = out_of_view = ties = regrasps = 0
     failed_gt = failed_detected = 0
     excess: list[float] = []
+    widest_excess: list[float] = []
+    near: dict[str, int] = {}
     baseline_excess: dict[str, list[float]] = {name: [] for name in BASELINES}
     coords_error: list[float] = []
     times: list[float] = []
@@ -124,10 +135,18 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
         if not len(pool[0]):
             continue
         oracle = float(pool[1].min())
-        if result.grasp is not None:
-            excess.append(100.0 * (_corner_distance(truth, result.grasp.pixel) - oracle))
-        for name, choice in _baseline_choices(truth, pool, pixel, rng).items():
+        choices = _baseline_choices(truth, pool, pixel, rng)
+        for name, choice in choices.items():
             baseline_excess[name].append(100.0 * (choice - oracle))
+        if result.grasp is not None:
+            ours = _corner_distance(truth, result.grasp.pixel)
+            widest = _widest_detected(detected, gravity, point)
+            wide = ours if widest is None else _corner_distance(truth, widest)
+            excess.append(100.0 * (ours - oracle))
+            widest_excess.append(100.0 * (wide - oracle))
+            picks = {"oracle": oracle, "topology": ours, "widest_detected": wide, **choices}
+            for name, distance in picks.items():
+                near[name] = near.get(name, 0) + (distance <= NEIGHBOUR_WITHIN_M)
     return TopologyBench(
         source=source,
         frames=count,
@@ -138,6 +157,9 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
         grasp_excess_cm_median=_quantile(excess, 0.5),
         grasp_excess_cm_p90=_quantile(excess, 0.9),
         grasp_frames=len(excess),
+        widest_detected_excess_cm_median=_quantile(widest_excess, 0.5),
+        within_5cm_rate={name: _ratio(n, len(excess)) for name, n in near.items()},
+        widest_detected_excess_cm_p90=_quantile(widest_excess, 0.9),
         regrasp_proposed=regrasps,
         towel_coords_error_cm_median=_quantile(coords_error, 0.5),
         median_ms=round(statistics.median(times), 3) if times else 0.0,
@@ -256,6 +278,37 @@ def _baseline_choices(
         "random_outline": float(distances[int(rng.integers(len(distances)))]),
         "widest_outline": float(distances[int(np.argmax(np.abs(pixels[:, 0] - grasp_pixel[0])))]),
     }
+
+
+def _widest_detected(
+    features: TowelFeatures, gravity: FloatArray, grasp_point: FloatArray
+) -> tuple[float, float] | None:
+    """``widest_outline`` on perception's features: the detected silhouette's point
+    farthest across gravity and the view from the grasp point, clear of gripper A and the
+    image border (None without one)."""
+    across = np.cross(gravity, [0.0, 0.0, 1.0])
+    width, height = features.image_size
+    best, pick = 0.0, None
+    for edge in features.edges:
+        if not edge.silhouette or edge.kind is EdgeKind.FOLD:
+            continue
+        samples, _ = polyline_samples(edge.pixels)
+        along, _ = project_onto_polyline(edge.pixels, samples)
+        xyz = values_along_polyline(edge.pixels, edge.points_camera_m, along)
+        offset = np.abs((xyz - grasp_point) @ across) / np.linalg.norm(across)
+        usable = (
+            np.all(np.isfinite(xyz), axis=1)
+            & (samples[:, 0] >= BORDER_PX)
+            & (samples[:, 0] <= width - 1 - BORDER_PX)
+            & (samples[:, 1] >= BORDER_PX)
+            & (samples[:, 1] <= height - 1 - BORDER_PX)
+            & (np.linalg.norm(xyz - grasp_point, axis=1) >= GRIPPER_CLEARANCE_M)
+        )
+        offset = np.where(usable, offset, -np.inf)
+        if len(offset) and offset.max() > best:
+            k = int(np.argmax(offset))
+            best, pick = float(offset[k]), (float(samples[k, 0]), float(samples[k, 1]))
+    return pick
 
 
 def _corner_distance(truth: FrameTruth, pixel: tuple[float, float]) -> float:

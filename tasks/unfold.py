@@ -34,7 +34,7 @@ from unfold_towel.tasks.infer import Inference, infer
 from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
-from unfold_towel.tasks.spread import check_spread, plan_spread, taut_side
+from unfold_towel.tasks.spread import check_spread, plan_spread
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.topology.grasp import ranked_targets
 
@@ -88,7 +88,6 @@ class UnfoldTask:
         self.grasps = 0
         self._turned_for = -1
         self._carried_for = -1
-        self._handed_over_fold = False
         """The grasp count for which the towel was already carried into reach."""
         """The step index whose frame already shows the towel turned."""
         self.capture_failures = 0
@@ -636,18 +635,6 @@ class UnfoldTask:
         if self.strategy is Strategy.LOWEST_POINT:
             self._grip(self.holder, close=False)
             return State.HANDOVER, f"{step.outcome}; {self.holder} lets go, {self.free} holds"
-        if not self._handed_over_fold and taut_side(check):
-            # A taut side with nothing beyond the grippers, yet the towel does not hang open:
-            # the holder most likely pinched a fold in with its corner when it took it. The
-            # free gripper's fresh grasp of the neighbouring corner keeps the towel; letting
-            # go of the old one lets that fold fall open, and the old corner becomes the
-            # neighbour to take. Once: a second failure says the fault is elsewhere.
-            self._handed_over_fold = True
-            self._grip(self.holder, close=False)
-            return State.HANDOVER, (
-                f"{step.outcome}; a fold is likely pinched in at the held corner: "
-                f"{self.holder} lets go, {self.free} keeps the corner it took"
-            )
         self._after_return = State.CAPTURE
         self._start_release()
         return State.RELEASE, f"{step.outcome}; release and regrasp"

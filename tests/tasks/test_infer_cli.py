@@ -103,8 +103,13 @@ def test_bench_topology_beats_its_baselines(config: CellConfig) -> None:
     assert bench.config_correct_gt_features >= 0.8
     assert bench.config_correct_detected_features >= 0.7
     assert bench.grasp_excess_cm_median < 2.0
-    for name, figures in bench.baselines.items():
-        assert figures["grasp_excess_cm_median"] > bench.grasp_excess_cm_median, name
+    for name in ("lowest_point", "highest_outline", "random_outline"):
+        assert bench.baselines[name]["grasp_excess_cm_median"] > bench.grasp_excess_cm_median
+    # Not the fourth: the layered generator hangs the neighbouring corners out at the
+    # silhouette's widest, so there the widest outline point is the oracle's own pick.
+    assert bench.baselines["widest_outline"]["grasp_excess_cm_median"] == 0.0
+    assert bench.widest_detected_excess_cm_median < 2.0
+    assert set(bench.within_5cm_rate) >= {"oracle", "topology", "widest_detected"}
 
 
 def test_infer_towel_out_of_view_fails_and_writes_nothing(
