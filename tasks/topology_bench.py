@@ -20,12 +20,13 @@ import statistics
 import time
 from dataclasses import asdict, dataclass, field
 
+import cv2
 import numpy as np
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.errors import PerceptionError, TopologyError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, project_onto_polyline, values_along_polyline
-from unfold_towel.perception.detect import detect_features
+from unfold_towel.perception.detect import detect
 from unfold_towel.perception.features import EdgeKind, TowelFeatures
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M
 from unfold_towel.robots.sim.sources import simulated_frame
@@ -79,7 +80,10 @@ class TopologyBench:
     within_5cm_rate: dict[str, float]
     """In the frames with a grasp target, how often each pick lies within 5 cm of a
     neighbouring corner on the towel, where the judge counts that corner held; for the
-    oracle, how often such a point is in view and pinchable at all."""
+    oracle, how often such a point is in view and pinchable at all; for
+    ``any_detected_junction`` and ``any_silhouette_vertex``, how often the nearest of
+    perception's silhouette junctions, or of the segmented outline's convex corners, is:
+    what a picker of corners could reach at best."""
     twelve_layers_ms: float
     """Median analysis time of a drawn towel with 12 layers, each placed by its folding
     axis (11 flaps folded over its outline)."""
@@ -120,7 +124,7 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
         except TopologyError:
             failed_gt += 1
         try:
-            detected = detect_features(frame, (float(pixel[0]), float(pixel[1])), point)
+            detected, segmentation = detect(frame, (float(pixel[0]), float(pixel[1])), point)
             start = time.perf_counter()
             result = infer_topology(detected, gravity)
             times.append((time.perf_counter() - start) * 1000.0)
@@ -145,6 +149,12 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
             excess.append(100.0 * (ours - oracle))
             widest_excess.append(100.0 * (wide - oracle))
             picks = {"oracle": oracle, "topology": ours, "widest_detected": wide, **choices}
+            # Ceilings for a picker of corners: the nearest of all the candidates it has.
+            for name, pixels in (
+                ("any_detected_junction", _junction_pixels(detected, point)),
+                ("any_silhouette_vertex", _silhouette_vertices(frame, segmentation.mask, pixel)),
+            ):
+                picks[name] = min((_corner_distance(truth, p) for p in pixels), default=np.inf)
             for name, distance in picks.items():
                 near[name] = near.get(name, 0) + (distance <= NEIGHBOUR_WITHIN_M)
     return TopologyBench(
@@ -309,6 +319,51 @@ def _widest_detected(
             k = int(np.argmax(offset))
             best, pick = float(offset[k]), (float(samples[k, 0]), float(samples[k, 1]))
     return pick
+
+
+def _junction_pixels(features: TowelFeatures, grasp_point: FloatArray) -> list[tuple[float, float]]:
+    """Detected junctions where two silhouette edges meet, clear of gripper A, but for
+    the lowest (the opposite corner)."""
+    corners = [
+        j
+        for j in features.junctions
+        if sum(features.edges[e].silhouette for e in j.edges) >= 2
+        and np.linalg.norm(np.asarray(j.point_camera_m) - grasp_point) >= GRIPPER_CLEARANCE_M
+    ]
+    if corners:
+        corners.remove(max(corners, key=lambda j: j.pixel[1]))
+    return [j.pixel for j in corners]
+
+
+def _silhouette_vertices(
+    frame: DepthFrame, mask: np.ndarray, grasp_pixel: FloatArray
+) -> list[tuple[float, float]]:
+    """Convex corners (at most 150 degrees) of the segmented silhouette's outline, drawn
+    as a polygon to 1.5 cm, clear of gripper A (6 cm) and of the lowest vertex (8 cm)."""
+    seen = frame.depth_m[mask & (frame.depth_m > 0)]
+    if not seen.size:
+        return []
+    px_per_m = frame.intrinsics.fx_in_pixels / float(np.median(seen))
+    contours, _ = cv2.findContours(mask.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    if not contours:
+        return []
+    outline = max(contours, key=cv2.contourArea).astype(np.float32)
+    polygon = cv2.approxPolyDP(outline, 0.015 * px_per_m, True)[:, 0, :].astype(np.float64)
+    before, after = np.roll(polygon, 1, axis=0), np.roll(polygon, -1, axis=0)
+    a, b = before - polygon, after - polygon
+    cosine = np.sum(a * b, axis=1) / (np.linalg.norm(a, axis=1) * np.linalg.norm(b, axis=1))
+    turn = (polygon - before)[:, 0] * (after - polygon)[:, 1] - (polygon - before)[:, 1] * (
+        after - polygon
+    )[:, 0]
+    area = np.sum(before[:, 0] * polygon[:, 1] - polygon[:, 0] * before[:, 1])
+    lowest = polygon[int(np.argmax(polygon[:, 1]))]
+    keep = (
+        (np.sign(turn) == np.sign(area))
+        & (cosine >= np.cos(np.radians(150.0)))
+        & (np.linalg.norm(polygon - grasp_pixel[:2], axis=1) >= GRIPPER_CLEARANCE_M * px_per_m)
+        & (np.linalg.norm(polygon - lowest, axis=1) >= 0.08 * px_per_m)
+    )
+    return [(float(u), float(v)) for u, v in polygon[keep]]
 
 
 def _corner_distance(truth: FrameTruth, pixel: tuple[float, float]) -> float:
