@@ -36,9 +36,6 @@ TOP_WITHIN_M = 0.05
 TOP_STRAIGHT_FRACTION = 0.8
 OUTSIDE_M = 0.06
 OUTSIDE_FRACTION = 0.15
-TAUT_SIDE_OUTSIDE_FRACTION = 0.03
-"""Cloth beyond the grippers a side held by its two ends leaves: a fold's edge or a
-ripple at the fingers. (The check allows more: a spread towel's sides may bow out.)"""
 GRIPPER_RADIUS_M = 0.07
 SLAB_M = 0.3
 """Towel points lie within this distance of the grippers along the viewing axis."""
@@ -207,12 +204,3 @@ def _bottom(
         return 0.0, 1.0
     inner = drops[1:-1]
     return float(np.median(drops)), float((inner.max() - inner.min()) / deepest)
-
-
-def taut_side(check: SpreadCheck) -> bool:
-    """The grippers hold the two ends of one side: its edge is straight between them and
-    almost no cloth hangs beyond either. All the check asked before it looked below."""
-    return (
-        check.top_straight_fraction >= TOP_STRAIGHT_FRACTION
-        and check.outside_fraction <= TAUT_SIDE_OUTSIDE_FRACTION
-    )

@@ -32,9 +32,11 @@ from unfold_towel.robots.interface import MotionStatus
 from unfold_towel.robots.sim.backend import SimWorld, sim_cell
 from unfold_towel.tasks.approach import approach_directions
 from unfold_towel.tasks.episode_bench import planner_for
-from unfold_towel.tasks.spread import check_spread, plan_spread, taut_side
+from unfold_towel.tasks.spread import TOP_STRAIGHT_FRACTION, check_spread, plan_spread
 
 CASES = ("neighbour", "short_of_corner", "opposite", "mid_side", "inside")
+TAUT_TOP_OUTSIDE_FRACTION = 0.03
+"""The baseline check's allowance for cloth beyond the grippers."""
 SPREAD_FRACTIONS = (1.0, 0.9, 0.8)
 """As the task tries them for a believed corner."""
 
@@ -148,7 +150,10 @@ def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
         believed_side,
     )
     truth = world.judge()
-    taut_top = taut_side(check)
+    taut_top = (
+        check.top_straight_fraction >= TOP_STRAIGHT_FRACTION
+        and check.outside_fraction <= TAUT_TOP_OUTSIDE_FRACTION
+    )
     return SpreadCase(
         seed,
         case,
