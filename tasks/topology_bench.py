@@ -168,8 +168,8 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
         grasp_excess_cm_p90=_quantile(excess, 0.9),
         grasp_frames=len(excess),
         widest_detected_excess_cm_median=_quantile(widest_excess, 0.5),
-        within_5cm_rate={name: _ratio(n, len(excess)) for name, n in near.items()},
         widest_detected_excess_cm_p90=_quantile(widest_excess, 0.9),
+        within_5cm_rate={name: _ratio(n, len(excess)) for name, n in near.items()},
         regrasp_proposed=regrasps,
         towel_coords_error_cm_median=_quantile(coords_error, 0.5),
         median_ms=round(statistics.median(times), 3) if times else 0.0,
@@ -303,6 +303,8 @@ def _widest_detected(
         if not edge.silhouette or edge.kind is EdgeKind.FOLD:
             continue
         samples, _ = polyline_samples(edge.pixels)
+        if not len(samples):
+            continue
         along, _ = project_onto_polyline(edge.pixels, samples)
         xyz = values_along_polyline(edge.pixels, edge.points_camera_m, along)
         offset = np.abs((xyz - grasp_point) @ across) / np.linalg.norm(across)
@@ -315,7 +317,7 @@ def _widest_detected(
             & (np.linalg.norm(xyz - grasp_point, axis=1) >= GRIPPER_CLEARANCE_M)
         )
         offset = np.where(usable, offset, -np.inf)
-        if len(offset) and offset.max() > best:
+        if offset.max() > best:
             k = int(np.argmax(offset))
             best, pick = float(offset[k]), (float(samples[k, 0]), float(samples[k, 1]))
     return pick
