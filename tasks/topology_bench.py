@@ -42,7 +42,7 @@ from unfold_towel.tasks.perception_bench import (
 )
 from unfold_towel.tasks.truth_features import canonical_towel, true_labels, truth_features
 from unfold_towel.topology.analysis import Analysis, analyse
-from unfold_towel.topology.grasp import BORDER_PX, GRIPPER_CLEARANCE_M
+from unfold_towel.topology.grasp import GRIPPER_CLEARANCE_M, pinchable
 from unfold_towel.topology.result import TopologyResult, infer_topology
 from unfold_towel.topology.surface import towel_coordinates
 
@@ -252,13 +252,7 @@ def _pinchable(
         along, _ = project_onto_polyline(edge.pixels, samples)
         ab = values_along_polyline(edge.pixels, edge.towel_ab, along)
         xyz = values_along_polyline(edge.pixels, edge.points_in_camera, along)
-        inside = (
-            (samples[:, 0] >= BORDER_PX)
-            & (samples[:, 0] <= width - 1 - BORDER_PX)
-            & (samples[:, 1] >= BORDER_PX)
-            & (samples[:, 1] <= height - 1 - BORDER_PX)
-            & (np.linalg.norm(xyz - grasp_point, axis=1) >= GRIPPER_CLEARANCE_M)
-        )
+        inside = pinchable(samples, xyz, grasp_point, (width, height))
         d = np.min(np.linalg.norm(ab[:, None, :] - corners[None], axis=2), axis=1)
         pixels.append(samples[inside])
         distances.append(d[inside])
@@ -297,7 +291,6 @@ def _widest_detected(
     farthest across gravity and the view from the grasp point, clear of gripper A and the
     image border (None without one)."""
     across = np.cross(gravity, [0.0, 0.0, 1.0])
-    width, height = features.image_size
     best, pick = 0.0, None
     for edge in features.edges:
         if not edge.silhouette or edge.kind is EdgeKind.FOLD:
@@ -308,13 +301,8 @@ def _widest_detected(
         along, _ = project_onto_polyline(edge.pixels, samples)
         xyz = values_along_polyline(edge.pixels, edge.points_camera_m, along)
         offset = np.abs((xyz - grasp_point) @ across) / np.linalg.norm(across)
-        usable = (
-            np.all(np.isfinite(xyz), axis=1)
-            & (samples[:, 0] >= BORDER_PX)
-            & (samples[:, 0] <= width - 1 - BORDER_PX)
-            & (samples[:, 1] >= BORDER_PX)
-            & (samples[:, 1] <= height - 1 - BORDER_PX)
-            & (np.linalg.norm(xyz - grasp_point, axis=1) >= GRIPPER_CLEARANCE_M)
+        usable = np.all(np.isfinite(xyz), axis=1) & pinchable(
+            samples, xyz, grasp_point, features.image_size
         )
         offset = np.where(usable, offset, -np.inf)
         if offset.max() > best:

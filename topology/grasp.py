@@ -119,7 +119,6 @@ def plan_grasp(analysis: Analysis) -> tuple[GraspTarget | None, Regrasp | None]:
 def candidates(analysis: Analysis, configuration: Configuration) -> _Pool:
     """Points every few pixels along the outline edges the configuration labels as sides."""
     graph, features = analysis.graph, analysis.features
-    width, height = features.image_size
     grasp_point = graph.points_camera_m[graph.grasp]
     layer_of: dict[int, int] = {}
     for placement in configuration.placements:
@@ -144,13 +143,7 @@ def candidates(analysis: Analysis, configuration: Configuration) -> _Pool:
         towel = configuration.placements[layer].apply(plane)
         along, _ = project_onto_polyline(edge.pixels, pixels)
         points = values_along_polyline(edge.pixels, edge.points_camera_m, along)
-        keep = (
-            (pixels[:, 0] >= BORDER_PX)
-            & (pixels[:, 0] <= width - 1 - BORDER_PX)
-            & (pixels[:, 1] >= BORDER_PX)
-            & (pixels[:, 1] <= height - 1 - BORDER_PX)
-            & (np.linalg.norm(points - grasp_point, axis=1) >= GRIPPER_CLEARANCE_M)
-        )
+        keep = pinchable(pixels, points, grasp_point, features.image_size)
         parts.append((pixels[keep], points[keep], towel[keep], layer, link.edge))
     counts = [len(p[0]) for p in parts]
     return _Pool(
@@ -160,6 +153,22 @@ def candidates(analysis: Analysis, configuration: Configuration) -> _Pool:
         layers=np.repeat([p[3] for p in parts], counts).astype(np.int64),
         edges=np.repeat([p[4] for p in parts], counts).astype(np.int64),
     )
+
+
+def pinchable(
+    pixels: FloatArray, points: FloatArray, grasp_point: FloatArray, image_size: tuple[int, int]
+) -> npt.NDArray[np.bool_]:
+    """Which points along an edge a gripper could take: clear of the image border, where
+    the outline may be cut off, and of gripper A."""
+    width, height = image_size
+    keep: npt.NDArray[np.bool_] = (
+        (pixels[:, 0] >= BORDER_PX)
+        & (pixels[:, 0] <= width - 1 - BORDER_PX)
+        & (pixels[:, 1] >= BORDER_PX)
+        & (pixels[:, 1] <= height - 1 - BORDER_PX)
+        & (np.linalg.norm(points - grasp_point, axis=1) >= GRIPPER_CLEARANCE_M)
+    )
+    return keep
 
 
 def _best_candidate(
