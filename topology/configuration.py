@@ -575,8 +575,10 @@ def _link_labels(
             }
             side = min(SIDES, key=lambda s: float(distance[s].max()))
             # Perception's fold or outline call counts, unless the geometry is beyond doubt.
+            # A lone layer's rectangle is fitted to that layer, so its geometry checks nothing.
             fold = link.edge in problem.fold_edges
-            near = float(distance[side].max()) <= tolerance * (SURE_FRACTION if fold else 1.0)
+            sure = SURE_FRACTION if len(placements) > 1 else 0.0
+            near = float(distance[side].max()) <= tolerance * (sure if fold else 1.0)
             labels[link_index] = side if near else FOLD
     return tuple(labels)
 
