@@ -26,6 +26,7 @@ from unfold_towel.configs.cell import CellConfig
 from unfold_towel.errors import PerceptionError, TopologyError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, project_onto_polyline, values_along_polyline
+from unfold_towel.perception.corners import corner_candidates
 from unfold_towel.perception.detect import detect
 from unfold_towel.perception.features import EdgeKind, TowelFeatures
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M
@@ -44,7 +45,7 @@ from unfold_towel.tasks.truth_features import canonical_towel, true_labels, trut
 from unfold_towel.topology.analysis import Analysis, analyse
 from unfold_towel.topology.grasp import GRIPPER_CLEARANCE_M, pinchable
 from unfold_towel.topology.result import TopologyResult, infer_topology
-from unfold_towel.topology.surface import towel_coordinates
+from unfold_towel.topology.surface import TRUSTED_COVERAGE, layer_coverage, towel_coordinates
 
 NEAR_SQUARE = 1.06
 SWAPPED = {"upper": "left", "left": "upper", "right": "lower", "lower": "right", "fold": "fold"}
@@ -80,10 +81,15 @@ class TopologyBench:
     within_5cm_rate: dict[str, float]
     """In the frames with a grasp target, how often each pick lies within 5 cm of a
     neighbouring corner on the towel, where the judge counts that corner held; for the
-    oracle, how often such a point is in view and pinchable at all; for
+    oracle, how often such a point is in view and pinchable at all; ``corner_in_view`` is
+    perception's most corner-like vertex, ``task_first`` what the task tries first; for
     ``any_detected_junction`` and ``any_silhouette_vertex``, how often the nearest of
-    perception's silhouette junctions, or of the segmented outline's convex corners, is:
-    what a picker of corners could reach at best."""
+    perception's silhouette junctions, of the segmented outline's convex corners, or of
+    all the corners in view, is: what a picker of corners could reach at best."""
+    mapping_trusted_rate: float
+    """In the frames with a grasp target, how often the layers matched the segmented towel
+    well enough (``TRUSTED_COVERAGE``) for the task to take the mapping's target first;
+    elsewhere it takes the corner in view first (``task_first`` above)."""
     twelve_layers_ms: float
     """Median analysis time of a drawn towel with 12 layers, each placed by its folding
     axis (11 flaps folded over its outline)."""
@@ -101,7 +107,7 @@ class TopologyBench:
 def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> TopologyBench:
     rng = np.random.default_rng(seed)
     correct_gt = correct_detected = judged = out_of_view = ties = regrasps = 0
-    failed_gt = failed_detected = 0
+    failed_gt = failed_detected = trusted = 0
     excess: list[float] = []
     widest_excess: list[float] = []
     near: dict[str, int] = {}
@@ -143,18 +149,33 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
         for name, choice in choices.items():
             baseline_excess[name].append(100.0 * (choice - oracle))
         if result.grasp is not None:
-            ours = _corner_distance(truth, result.grasp.pixel)
+            ours = corner_distance(truth, result.grasp.pixel)
             widest = _widest_detected(detected, gravity, point)
-            wide = ours if widest is None else _corner_distance(truth, widest)
+            wide = ours if widest is None else corner_distance(truth, widest)
             excess.append(100.0 * (ours - oracle))
             widest_excess.append(100.0 * (wide - oracle))
-            picks = {"oracle": oracle, "topology": ours, "widest_detected": wide, **choices}
+            corners = corner_candidates(frame, segmentation)
+            corner = corner_distance(truth, corners[0].pixel) if corners else np.inf
+            mapped = layer_coverage(result.analysis, segmentation.mask) >= TRUSTED_COVERAGE
+            trusted += mapped
+            # The task's first pick: the mapping's target where its layers account for the
+            # towel, otherwise the most corner-like corner in view.
+            first = ours if mapped or not corners else corner
+            picks = {
+                "oracle": oracle,
+                "topology": ours,
+                "corner_in_view": corner,
+                "task_first": first,
+                "widest_detected": wide,
+                **choices,
+            }
             # Ceilings for a picker of corners: the nearest of all the candidates it has.
             for name, pixels in (
                 ("any_detected_junction", _junction_pixels(detected, point)),
                 ("any_silhouette_vertex", _silhouette_vertices(frame, segmentation.mask, pixel)),
+                ("any_corner_in_view", [c.pixel for c in corners]),
             ):
-                picks[name] = min((_corner_distance(truth, p) for p in pixels), default=np.inf)
+                picks[name] = min((corner_distance(truth, p) for p in pixels), default=np.inf)
             for name, distance in picks.items():
                 near[name] = near.get(name, 0) + (distance <= NEIGHBOUR_WITHIN_M)
     return TopologyBench(
@@ -170,6 +191,7 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
         widest_detected_excess_cm_median=_quantile(widest_excess, 0.5),
         widest_detected_excess_cm_p90=_quantile(widest_excess, 0.9),
         within_5cm_rate={name: _ratio(n, len(excess)) for name, n in near.items()},
+        mapping_trusted_rate=_ratio(trusted, len(excess)),
         regrasp_proposed=regrasps,
         towel_coords_error_cm_median=_quantile(coords_error, 0.5),
         median_ms=round(statistics.median(times), 3) if times else 0.0,
@@ -277,7 +299,7 @@ def _baseline_choices(
     rows, cols = np.nonzero(truth.towel_mask)
     lowest = int(np.argmax(rows))
     return {
-        "lowest_point": _corner_distance(truth, (float(cols[lowest]), float(rows[lowest]))),
+        "lowest_point": corner_distance(truth, (float(cols[lowest]), float(rows[lowest]))),
         "highest_outline": float(distances[int(np.argmin(pixels[:, 1]))]),
         "random_outline": float(distances[int(rng.integers(len(distances)))]),
         "widest_outline": float(distances[int(np.argmax(np.abs(pixels[:, 0] - grasp_pixel[0])))]),
@@ -356,7 +378,7 @@ def _silhouette_vertices(
     return [(float(u), float(v)) for u, v in polygon[keep]]
 
 
-def _corner_distance(truth: FrameTruth, pixel: tuple[float, float]) -> float:
+def corner_distance(truth: FrameTruth, pixel: tuple[float, float]) -> float:
     """Distance on the towel from what a pixel shows to the nearer corner next to the held
     one; a pixel on an edge takes the nearest true edge point's towel coordinates."""
     p = np.asarray(pixel, dtype=np.float64)

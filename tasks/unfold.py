@@ -27,16 +27,18 @@ from unfold_towel.configs.cell import ArmName, CellConfig
 from unfold_towel.errors import HardwareError, PerceptionError, SafetyError, TopologyError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, transform_points, view_axes
+from unfold_towel.perception.corners import CornerCandidate
 from unfold_towel.robots.interface import Cell, Motion, MotionStatus
 from unfold_towel.tasks.approach import approach_directions
 from unfold_towel.tasks.hold import tcp_in_camera
-from unfold_towel.tasks.infer import Inference, infer
+from unfold_towel.tasks.infer import Inference, analyse_perceived, perceive
 from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.spread import check_spread, plan_spread
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.topology.grasp import ranked_targets
+from unfold_towel.topology.surface import TRUSTED_COVERAGE
 
 
 class Strategy(Enum):
@@ -303,8 +305,16 @@ class UnfoldTask:
                     Candidate(lowest.point_in_base, 0.0, None, None, "lowest point (baseline)")
                 ]
             else:
-                step.inference = infer(frame, grasp_pixel, point)
-                self._candidates = self._unfold_candidates(step.inference, frame)
+                perceived = perceive(frame, grasp_pixel, point)
+                try:
+                    step.inference = analyse_perceived(frame, perceived)
+                except TopologyError as error:
+                    if not perceived.corners:
+                        raise
+                    step.outcome = f"{error}; going by the corners in view"
+                    self._candidates = self._corner_candidates(perceived.corners, frame)
+                else:
+                    self._candidates = self._unfold_candidates(step.inference, frame)
         except PerceptionError as error:
             step.outcome = str(error)
             return self._capture_failed(str(error))
@@ -346,10 +356,13 @@ class UnfoldTask:
         return Candidate(point, None, None, None, "lowest point", handover=True)
 
     def _unfold_candidates(self, inference: Inference, frame: DepthFrame) -> list[Candidate]:
+        """The mapping's targets first when its layers account for the towel; otherwise
+        the corners in view first, as a mapping built on edges that were not the
+        towel's points nowhere in particular."""
         result = inference.result
         width, height = result.analysis.best.size_m
         targets = ranked_targets(result.analysis, self.task.grasp_candidates)
-        return [
+        mapped = [
             Candidate(
                 transform_points(frame.camera_in_base, np.array(t.point_camera_m))[0],
                 t.distance_to_corner_m,
@@ -358,6 +371,25 @@ class UnfoldTask:
                 f"topology: {t.corner} corner",
             )
             for t in targets
+        ]
+        corners = self._corner_candidates(inference.corners, frame)
+        if inference.coverage >= TRUSTED_COVERAGE:
+            return mapped + corners
+        return corners + mapped
+
+    def _corner_candidates(
+        self, corners: Sequence[CornerCandidate], frame: DepthFrame
+    ) -> list[Candidate]:
+        """Taken for the corner itself: once held, the towel is spread and checked."""
+        return [
+            Candidate(
+                transform_points(frame.camera_in_base, np.array(c.point_camera_m))[0],
+                0.0,
+                None,
+                None,
+                f"corner in view ({c.angle_deg:.0f} deg)",
+            )
+            for c in corners[: self.task.grasp_candidates]
         ]
 
     def _plan(self) -> tuple[State, str] | None:

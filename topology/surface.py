@@ -18,6 +18,10 @@ from unfold_towel.topology.graph import HIDDEN
 
 INSIDE_PX = 3.0
 """An edge of one layer this far inside another's outline shows it is in front."""
+TRUSTED_COVERAGE = 0.95
+"""Layers that match the visible towel this well (intersection over union) found its
+edges: 0.973 or more in 95% of layered frames (seeds 0-299), at most 0.929 in 95% of
+physics frames (seeds 20-79), where the mapping's target is near a corner in 2%."""
 
 
 def front_order(analysis: Analysis) -> list[int]:
@@ -82,3 +86,19 @@ def towel_coordinates(
         plane = analysis.plane.to_plane(points_camera_m[rows, cols])
         result[rows, cols] = placement.apply(plane).astype(np.float32)
     return result
+
+
+def layer_coverage(analysis: Analysis, mask: npt.NDArray[np.bool_]) -> float:
+    """Intersection over union of the layers' outlines with the visible towel.
+
+    The mapping is only as good as the layers' account of the cloth: where they
+    leave much of the towel unexplained, or reach past it, the edges behind them
+    were not the towel's, and a grasp target read off that mapping is unfounded.
+    """
+    covered = np.zeros(mask.shape, dtype=np.uint8)
+    for layer in analysis.layers:
+        polygon = np.round(analysis.graph.pixels[list(layer.nodes)]).astype(np.int32)
+        cv2.fillPoly(covered, [polygon.reshape(-1, 1, 2)], 1)
+    layers = covered.astype(bool)
+    union = int(np.count_nonzero(layers | mask))
+    return float(np.count_nonzero(layers & mask)) / union if union else 0.0

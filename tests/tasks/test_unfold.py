@@ -78,10 +78,9 @@ class _JudgeAtVerify(TaskObserver):
 def test_the_spread_check_turns_down_right_corners_on_a_towel_hanging_twisted(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
-    """Seed 2, a clean hang of a 0.39 x 0.31 m towel: the first grasp is short of the
-    corner by the robot's estimate, so the side is drawn taut and let go; the regrasp
-    takes the neighbouring corner, but the towel hangs twisted below the grippers. Ground
-    truth says not unfolded, and the check, which used to end this run DONE, agrees."""
+    """Seed 2, a clean hang of a 0.39 x 0.31 m towel: the first grasp takes the corner in
+    view, a neighbouring corner, but the towel hangs twisted below the grippers. Ground
+    truth says not unfolded, and the check, which once ended such a run DONE, agrees."""
     judge = _JudgeAtVerify()
     outcome, _ = run_scenario(
         config,
@@ -94,7 +93,6 @@ def test_the_spread_check_turns_down_right_corners_on_a_towel_hanging_twisted(
         observers=[judge],
         on_world=lambda world: setattr(judge, "world", world),
     )
-    assert ("check", "taut") in _path(outcome)
     assert ("check", "spread") in _path(outcome)
     truth = judge.verdicts[0]
     assert truth.corners_held["left"] == "held"

@@ -1,0 +1,168 @@
+"""Where a corner of the cloth shows in the frame, read off the depth alone.
+
+The seed paper finds a neighbouring corner through the layers and their
+mapping onto the unfolded towel. On cloth that drapes, curls and bunches (the
+simulated physics frames) the edges and junctions that mapping needs are lost
+far more often than the corners themselves: a corner still shows as a convex
+vertex of a patch of surface bounded by the silhouette or by a step in depth,
+on the near side of that step. This module lists such vertices and orders them
+by what a towel corner looks like: a right angle of cloth, close above the
+lowest point (the opposite corner), from which the lower sides run up to the
+two corners next to the held one.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+from unfold_towel.frame import DepthFrame
+from unfold_towel.geometry import FloatArray
+from unfold_towel.perception.segmentation import BoolImage, Segmentation
+
+STEP_M = 0.015
+"""A depth step between neighbouring pixels larger than this parts two patches."""
+MIN_PATCH_M = 0.03
+"""Patches smaller than this square are noise or a sliver along a step."""
+OUTLINE_TOLERANCE_M = 0.015
+"""How far the polygon of a patch may leave its outline: smaller wrinkles are ignored."""
+MAX_ANGLE_DEG = 150.0
+RIGHT_ANGLE_DEG = 95.0
+"""Seen from in front, a towel's corner opens a little past square (the cloth leans)."""
+RIGHT_ANGLE_TOLERANCE_DEG = 15.0
+GRIPPER_CLEARANCE_M = 0.06
+OPPOSITE_CLEARANCE_M = 0.08
+"""Vertices this close to the lowest point are the opposite corner, not a neighbour."""
+OUTSIDE_PX = 6
+INSIDE_PX = 3
+BORDER_PX = 8
+
+
+@dataclass(frozen=True)
+class CornerCandidate:
+    pixel: tuple[float, float]
+    point_camera_m: tuple[float, float, float]
+    angle_deg: float
+    """The patch's inner angle at the vertex, in the image."""
+    from_lowest_m: float
+    """Distance in the image from the lowest towel point, at the towel's median depth."""
+
+    @property
+    def square(self) -> bool:
+        return abs(self.angle_deg - RIGHT_ANGLE_DEG) <= RIGHT_ANGLE_TOLERANCE_DEG
+
+
+def corner_candidates(frame: DepthFrame, segmentation: Segmentation) -> list[CornerCandidate]:
+    """Convex, occluding vertices of the towel's smooth patches, most corner-like first:
+    square ones before the rest, each group nearest the lowest point first."""
+    mask = segmentation.mask
+    depth = frame.depth_m.astype(np.float64)
+    seen = mask & (depth > 0)
+    if not seen.any():
+        return []
+    px_per_m = frame.intrinsics.fx_in_pixels / float(np.median(depth[seen]))
+    grasp = np.asarray(segmentation.grasp_pixel, dtype=np.float64)
+    lowest = _lowest_pixel(seen, segmentation.down_in_image)
+    found: list[CornerCandidate] = []
+    for patch in _patches(depth, seen, px_per_m):
+        for pixel, angle in _convex_vertices(patch, px_per_m):
+            if (
+                np.linalg.norm(pixel - grasp) < GRIPPER_CLEARANCE_M * px_per_m
+                or np.linalg.norm(pixel - lowest) < OPPOSITE_CLEARANCE_M * px_per_m
+                or not _occluding(pixel, angle[1], depth, seen)
+            ):
+                continue
+            point = _point_at(frame, pixel, patch)
+            if point is None:
+                continue
+            found.append(
+                CornerCandidate(
+                    pixel=(float(pixel[0]), float(pixel[1])),
+                    point_camera_m=(float(point[0]), float(point[1]), float(point[2])),
+                    angle_deg=float(angle[0]),
+                    from_lowest_m=float(np.linalg.norm(pixel - lowest) / px_per_m),
+                )
+            )
+    found.sort(key=lambda c: (not c.square, c.from_lowest_m))
+    return found
+
+
+def _lowest_pixel(seen: BoolImage, down: FloatArray) -> FloatArray:
+    v, u = np.nonzero(seen)
+    k = int(np.argmax(u * down[0] + v * down[1]))
+    return np.array([u[k], v[k]], dtype=np.float64)
+
+
+def _patches(depth: np.ndarray, seen: BoolImage, px_per_m: float) -> list[BoolImage]:
+    """The towel cut along its depth steps into smooth, connected patches."""
+    surface = np.where(seen, depth, np.nan)
+    with np.errstate(invalid="ignore"):
+        across = np.abs(np.diff(surface, axis=1)) > STEP_M
+        down = np.abs(np.diff(surface, axis=0)) > STEP_M
+    step = np.zeros_like(seen)
+    step[:, 1:] |= across
+    step[:, :-1] |= across
+    step[1:] |= down
+    step[:-1] |= down
+    count, labels = cv2.connectedComponents((seen & ~step).astype(np.uint8), connectivity=4)
+    smallest = (MIN_PATCH_M * px_per_m) ** 2
+    patches = [labels == k for k in range(1, count)]
+    return [p for p in patches if p.sum() >= smallest]
+
+
+def _convex_vertices(
+    patch: BoolImage, px_per_m: float
+) -> list[tuple[FloatArray, tuple[float, FloatArray]]]:
+    """(pixel, (inner angle in degrees, outward unit bisector)) per convex vertex."""
+    contours, _ = cv2.findContours(patch.astype(np.uint8), cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
+    outline = max(contours, key=cv2.contourArea).astype(np.float32)
+    polygon = cv2.approxPolyDP(outline, OUTLINE_TOLERANCE_M * px_per_m, True)[:, 0, :]
+    polygon = polygon.astype(np.float64)
+    if len(polygon) < 3:
+        return []
+    before, after = np.roll(polygon, 1, axis=0), np.roll(polygon, -1, axis=0)
+    back, ahead = before - polygon, after - polygon
+    back /= np.linalg.norm(back, axis=1, keepdims=True) + 1e-12
+    ahead /= np.linalg.norm(ahead, axis=1, keepdims=True) + 1e-12
+    cosine = np.clip(np.sum(back * ahead, axis=1), -1.0, 1.0)
+    d1, d2 = polygon - before, after - polygon
+    turn = d1[:, 0] * d2[:, 1] - d1[:, 1] * d2[:, 0]
+    orientation = np.sum(before[:, 0] * polygon[:, 1] - polygon[:, 0] * before[:, 1])
+    out = []
+    for k in range(len(polygon)):
+        angle = float(np.degrees(np.arccos(cosine[k])))
+        if np.sign(turn[k]) != np.sign(orientation) or angle > MAX_ANGLE_DEG:
+            continue
+        bisector = -(back[k] + ahead[k])
+        bisector /= np.linalg.norm(bisector) + 1e-12
+        out.append((polygon[k], (angle, bisector)))
+    return out
+
+
+def _occluding(pixel: FloatArray, outward: FloatArray, depth: np.ndarray, seen: BoolImage) -> bool:
+    """Beyond the vertex lies background or cloth farther away: the patch ends there, it is
+    not cut off by a nearer layer lying over it."""
+    height, width = seen.shape
+    out = np.round(pixel + OUTSIDE_PX * outward).astype(int)
+    inside = np.round(pixel - INSIDE_PX * outward).astype(int)
+    for u, v in (out, inside):
+        if not (BORDER_PX <= u < width - BORDER_PX and BORDER_PX <= v < height - BORDER_PX):
+            return False
+    if not seen[out[1], out[0]]:
+        return True
+    near = depth[inside[1], inside[0]]
+    return bool(near > 0 and depth[out[1], out[0]] > near + 0.7 * STEP_M)
+
+
+def _point_at(frame: DepthFrame, pixel: FloatArray, patch: BoolImage) -> FloatArray | None:
+    """The 3D point of the vertex: the median of the patch's depths just inside it."""
+    u, v = round(float(pixel[0])), round(float(pixel[1]))
+    window = (slice(max(v - 3, 0), v + 4), slice(max(u - 3, 0), u + 4))
+    values = frame.depth_m[window][patch[window]]
+    values = values[values > 0]
+    if not len(values):
+        return None
+    depth = float(np.median(values))
+    point: FloatArray = frame.intrinsics.deproject(np.array([pixel]), [depth])[0]
+    return point
