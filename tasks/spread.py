@@ -46,6 +46,9 @@ greatest depth below the grippers."""
 MAX_ASPECT = 2.0
 """Towels are taken to be at most twice as long as wide (bath towels are about 1:2)."""
 MIN_DEPTH_FRACTION = 0.7 / MAX_ASPECT
+MIN_DIAGONAL_FRACTION = 0.75
+"""Spread, the grippers' distance and the depth below them span at least this fraction
+of the length the towel hung from one corner (its diagonal, less what folds took)."""
 """The towel's median depth below the grippers, as a fraction of their distance: 70% of
 the shortest other side a towel spread along its long side can have."""
 
@@ -119,7 +122,16 @@ def check_spread(
     free_tcp: HomogeneousMatrix,
     free_holding: bool,
     side_estimate_m: float | None,
+    hang_m: float | None = None,
 ) -> SpreadCheck:
+    """Whether the towel hangs spread between the grippers, from one frame.
+
+    ``hang_m`` is how far the towel hung below the holder alone, from a corner: about
+    its diagonal. Spread by two neighbouring corners, the distance between the grippers
+    and the depth below them are its two sides, so together they span that diagonal;
+    a towel still folded or bunched up between the grippers spans less, however straight
+    its top and even its bottom look.
+    """
     a, b = holder_tcp[:3, 3], free_tcp[:3, 3]
     apart = float(np.linalg.norm(b - a))
     if not free_holding:
@@ -166,17 +178,21 @@ def check_spread(
         straight.append(bool(abs(towel[inside, 2].max() - line_z) <= TOP_WITHIN_M))
     fraction = float(np.mean(straight)) if straight else 0.0
     depth, uneven = _bottom(towel, s, a, b, lateral, s_a, s_b)
+    spans = float(np.hypot(apart, depth))
     spread = (
         fraction >= TOP_STRAIGHT_FRACTION
         and outside <= OUTSIDE_FRACTION
         and uneven <= BOTTOM_UNEVEN_FRACTION
         and depth >= MIN_DEPTH_FRACTION * apart
+        and (hang_m is None or spans >= MIN_DIAGONAL_FRACTION * hang_m)
     )
     reason = (
         f"grippers {apart:.2f} m apart, top edge straight over {fraction:.0%}, "
         f"{outside:.1%} of the cloth beyond the grippers, hanging {depth:.2f} m below "
         f"them with a bottom uneven by {uneven:.0%} of its depth"
     )
+    if hang_m is not None:
+        reason += f", spanning {spans:.2f} m of the {hang_m:.2f} m it hung from a corner"
     return SpreadCheck(spread, reason, apart, fraction, outside, depth, uneven)
 
 

@@ -80,6 +80,8 @@ class UnfoldTask:
         """Only the observers that watch the joints cost a joint-state read per tick."""
         self.holder: ArmName = config.hold.arm
         self.free: ArmName = "right" if self.holder == "left" else "left"
+        self._hang_m: float | None = None
+        """How far the towel hung below the holder alone at the last unfolding capture."""
         self.phase = "acquire" if self.task.acquire_corner else "unfold"
         self.state = State.START
         self.entered_s = cell.clock.now()
@@ -300,11 +302,13 @@ class UnfoldTask:
             if self.phase == "acquire":
                 self._candidates = [self._lowest(step)]
             elif self.strategy is Strategy.LOWEST_POINT:
+                self._hang_m = self._hang_length(step)
                 lowest = self._lowest(step)
                 self._candidates = [
                     Candidate(lowest.point_in_base, 0.0, None, None, "lowest point (baseline)")
                 ]
             else:
+                self._hang_m = self._hang_length(step)
                 perceived = perceive(frame, grasp_pixel, point)
                 try:
                     step.inference = analyse_perceived(frame, perceived)
@@ -342,16 +346,32 @@ class UnfoldTask:
             return self._capture_failed("no pinchable point in view")
         return State.PLAN, f"{len(self._candidates)} grasp candidates"
 
+    def _keep_out(self) -> FloatArray:
+        """The free gripper's TCP and flange, whose fingers may hang lower than the towel."""
+        q = self._q_cell()
+        flange = self.config.arms[self.free].flange_link
+        return np.array(
+            [self.model.tcp_pose(q, self.free)[:3, 3], self.model.frame_pose(q, flange)[:3, 3]]
+        )
+
+    def _hang_length(self, step: StepRecord) -> float | None:
+        """How far the towel hangs below the holder alone: hung from a corner, about its
+        diagonal (the lowest point is the opposite corner), less what folds take up."""
+        assert step.frame is not None
+        assert step.grasp_point is not None
+        try:
+            lowest = lowest_towel_point(
+                step.frame, step.grasp_point, self.config.table, self._keep_out()
+            )
+        except PerceptionError:
+            return self._hang_m
+        return float(np.linalg.norm(lowest - step.grasp_point))
+
     def _lowest(self, step: StepRecord) -> Candidate:
         assert step.frame is not None
         assert step.grasp_point is not None
         frame = step.frame
-        q = self._q_cell()
-        flange = self.config.arms[self.free].flange_link
-        keep_out = np.array(
-            [self.model.tcp_pose(q, self.free)[:3, 3], self.model.frame_pose(q, flange)[:3, 3]]
-        )
-        lowest = lowest_towel_point(frame, step.grasp_point, self.config.table, keep_out)
+        lowest = lowest_towel_point(frame, step.grasp_point, self.config.table, self._keep_out())
         point = transform_points(frame.camera_in_base, lowest)[0]
         return Candidate(point, None, None, None, "lowest point", handover=True)
 
@@ -380,12 +400,14 @@ class UnfoldTask:
     def _corner_candidates(
         self, corners: Sequence[CornerCandidate], frame: DepthFrame
     ) -> list[Candidate]:
-        """Taken for the corner itself: once held, the towel is spread and checked."""
+        """Taken for the corner itself: once held, the towel is spread and checked, along
+        the side of a square with the diagonal it hangs by (no mapping gives its size)."""
+        side = None if self._hang_m is None else self._hang_m / np.sqrt(2.0)
         return [
             Candidate(
                 transform_points(frame.camera_in_base, np.array(c.point_camera_m))[0],
                 0.0,
-                None,
+                side,
                 None,
                 f"corner in view ({c.angle_deg:.0f} deg)",
             )
@@ -657,6 +679,7 @@ class UnfoldTask:
             self.model.tcp_pose(q, self.free),
             self.cell.grippers[self.free].holding(),
             self._chosen.side_length_m if self._chosen else None,
+            self._hang_m,
         )
         step = self.steps[-1]
         step.spread, step.spread_frame = check, frame

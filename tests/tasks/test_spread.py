@@ -1,0 +1,60 @@
+"""The spread check on a drawn frame: a flat towel hanging between the two grippers."""
+
+from __future__ import annotations
+
+import numpy as np
+from unfold_towel.configs.cell import CellConfig
+from unfold_towel.frame import DepthFrame
+from unfold_towel.tasks.spread import check_spread
+
+PLANE_X_M = 0.55
+TOP_Z_M = 1.4
+
+
+def _hanging_sheet(config: CellConfig, width_m: float, depth_m: float) -> DepthFrame:
+    """Depth of a flat sheet in the plane x = 0.55 m facing the camera, its top edge
+    straight between y = +-width/2 at the grippers' height, hanging depth_m below."""
+    camera = config.camera
+    intrinsics = camera.camera_info.intrinsics
+    camera_in_base = camera.pose_in_base.matrix
+    v, u = np.mgrid[0 : intrinsics.height_in_pixels, 0 : intrinsics.width_in_pixels]
+    rays = np.stack(
+        [
+            (u - intrinsics.cx_in_pixels) / intrinsics.fx_in_pixels,
+            (v - intrinsics.cy_in_pixels) / intrinsics.fy_in_pixels,
+            np.ones(u.shape),
+        ],
+        axis=-1,
+    )
+    rays_base = rays @ camera_in_base[:3, :3].T
+    origin = camera_in_base[:3, 3]
+    t = (PLANE_X_M - origin[0]) / rays_base[..., 0]
+    hit = origin + t[..., None] * rays_base
+    on_sheet = (np.abs(hit[..., 1]) <= width_m / 2) & (hit[..., 2] <= TOP_Z_M)
+    on_sheet &= hit[..., 2] >= TOP_Z_M - depth_m
+    # Depth along the optical axis is the ray parameter times the ray's z (1 here).
+    depth = np.where(on_sheet, t, 0.0).astype(np.float32)
+    return DepthFrame(depth, intrinsics, camera_in_base, camera.frame_id, 0.0)
+
+
+def _tcp(y: float) -> np.ndarray:
+    pose = np.eye(4)
+    pose[:3, 3] = (PLANE_X_M, y, TOP_Z_M)
+    return pose
+
+
+def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
+    frame = _hanging_sheet(config, 0.4, 0.3)
+    check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, hang_m=0.5)
+    assert check.spread, check.reason
+
+
+def test_a_towel_that_hung_longer_than_its_spread_spans_is_not_spread(
+    config: CellConfig,
+) -> None:
+    """The same picture, but from one corner the towel hung 0.9 m: spread by two
+    neighbouring corners it would span about that, so cloth is still folded away."""
+    frame = _hanging_sheet(config, 0.4, 0.3)
+    check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, hang_m=0.9)
+    assert not check.spread
+    assert "spanning 0.50 m of the 0.90 m" in check.reason
