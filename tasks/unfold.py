@@ -81,7 +81,7 @@ class UnfoldTask:
         self.holder: ArmName = config.hold.arm
         self.free: ArmName = "right" if self.holder == "left" else "left"
         self._hang_m: float | None = None
-        """How far the towel hung below the holder alone at the last unfolding capture."""
+        """The farthest the towel hung below the holder alone at an unfolding capture."""
         self.phase = "acquire" if self.task.acquire_corner else "unfold"
         self.state = State.START
         self.entered_s = cell.clock.now()
@@ -355,8 +355,10 @@ class UnfoldTask:
         )
 
     def _hang_length(self, step: StepRecord) -> float | None:
-        """How far the towel hangs below the holder alone: hung from a corner, about its
-        diagonal (the lowest point is the opposite corner), less what folds take up."""
+        """The farthest the towel has hung below the holder alone in this run. Hung from a
+        corner that is about its diagonal (the lowest point is the opposite corner); folds
+        and twists only shorten it, and no two points of the towel lie farther apart than
+        the diagonal, so the longest hang seen is the best estimate of it."""
         assert step.frame is not None
         assert step.grasp_point is not None
         try:
@@ -365,7 +367,8 @@ class UnfoldTask:
             )
         except PerceptionError:
             return self._hang_m
-        return float(np.linalg.norm(lowest - step.grasp_point))
+        hang = float(np.linalg.norm(lowest - step.grasp_point))
+        return hang if self._hang_m is None else max(hang, self._hang_m)
 
     def _lowest(self, step: StepRecord) -> Candidate:
         assert step.frame is not None
