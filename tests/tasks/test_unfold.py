@@ -103,18 +103,40 @@ def test_the_spread_check_turns_down_right_corners_on_a_towel_hanging_twisted(
     assert outcome.state is not State.DONE
 
 
+class _JudgeAtCapture(TaskObserver):
+    """Ground truth at every frame the task takes."""
+
+    def __init__(self) -> None:
+        self.world: SimWorld | None = None
+        self.verdicts: list[Judgement] = []
+
+    def captured(self, frame: DepthFrame) -> None:
+        if self.world is not None:
+            self.verdicts.append(self.world.judge())
+
+
 def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
-    outcome, world = run_scenario(config, planner, seed=0, start="random_point")
+    judge = _JudgeAtCapture()
+    outcome, _ = run_scenario(
+        config,
+        planner,
+        seed=0,
+        start="random_point",
+        observers=[judge],
+        on_world=lambda world: setattr(judge, "world", world),
+    )
     path = _path(outcome)
     assert path[:3] == [("start", "capture"), ("capture", "infer"), ("infer", "plan")]
     assert "lowest point" in outcome.transitions[3].reason
     handover = path.index(("check", "handover"))
     assert ("return", "capture") in path[handover:] or ("present", "capture") in path[handover:]
-    held = world.judge().corners_held
-    assert held["left"] is None  # it let go
-    assert held["right"] is not None  # and the right gripper holds a corner
+    # The first frame after the handover: the left gripper let go, the right holds a
+    # corner, and the unfolding starts from there.
+    held = judge.verdicts[1].corners_held
+    assert held["left"] is None
+    assert held["right"] is not None
     assert outcome.steps[0].phase == "acquire"
     assert outcome.steps[-1].phase == "unfold"
 
