@@ -32,11 +32,14 @@ RIGHT_ANGLE_DEG = 95.0
 """Seen from in front, a towel's corner opens a little past square (the cloth leans)."""
 RIGHT_ANGLE_TOLERANCE_DEG = 15.0
 GRIPPER_CLEARANCE_M = 0.06
+"""Points closer than this to the grasp point would have gripper B collide with A: no
+corner in view here, and no grasp target in topology either."""
 OPPOSITE_CLEARANCE_M = 0.08
-"""Vertices this close to the lowest point are the opposite corner, not a neighbour."""
+"""Points this close to the lowest point are the opposite corner, not a neighbour."""
+BORDER_PX = 8
+"""Points this near the image border may belong to cloth cut off by it."""
 OUTSIDE_PX = 6
 INSIDE_PX = 3
-BORDER_PX = 8
 
 
 @dataclass(frozen=True)

@@ -26,7 +26,7 @@ from unfold_towel.configs.cell import CellConfig
 from unfold_towel.errors import PerceptionError, TopologyError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, project_onto_polyline, values_along_polyline
-from unfold_towel.perception.corners import corner_candidates
+from unfold_towel.perception.corners import GRIPPER_CLEARANCE_M, corner_candidates
 from unfold_towel.perception.detect import detect
 from unfold_towel.perception.features import EdgeKind, TowelFeatures
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M
@@ -43,7 +43,7 @@ from unfold_towel.tasks.perception_bench import (
 )
 from unfold_towel.tasks.truth_features import canonical_towel, true_labels, truth_features
 from unfold_towel.topology.analysis import Analysis, analyse
-from unfold_towel.topology.grasp import GRIPPER_CLEARANCE_M, pinchable
+from unfold_towel.topology.grasp import pinchable
 from unfold_towel.topology.result import TopologyResult, infer_topology
 from unfold_towel.topology.surface import TRUSTED_COVERAGE, layer_coverage, towel_coordinates
 

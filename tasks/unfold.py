@@ -14,6 +14,7 @@ commanded.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
+from contextlib import suppress
 from enum import Enum
 
 import numpy as np
@@ -302,13 +303,14 @@ class UnfoldTask:
             if self.phase == "acquire":
                 self._candidates = [self._lowest(step)]
             elif self.strategy is Strategy.LOWEST_POINT:
-                self._hang_m = self._hang_length(step)
                 lowest = self._lowest(step)
                 self._candidates = [
                     Candidate(lowest.point_in_base, 0.0, None, None, "lowest point (baseline)")
                 ]
             else:
-                self._hang_m = self._hang_length(step)
+                # The hang measures the towel for the spread; without it, perception decides.
+                with suppress(PerceptionError):
+                    self._lowest_point(step)
                 perceived = perceive(frame, grasp_pixel, point)
                 try:
                     step.inference = analyse_perceived(frame, perceived)
@@ -346,37 +348,30 @@ class UnfoldTask:
             return self._capture_failed("no pinchable point in view")
         return State.PLAN, f"{len(self._candidates)} grasp candidates"
 
-    def _keep_out(self) -> FloatArray:
-        """The free gripper's TCP and flange, whose fingers may hang lower than the towel."""
-        q = self._q_cell()
-        flange = self.config.arms[self.free].flange_link
-        return np.array(
-            [self.model.tcp_pose(q, self.free)[:3, 3], self.model.frame_pose(q, flange)[:3, 3]]
-        )
+    def _lowest(self, step: StepRecord) -> Candidate:
+        assert step.frame is not None
+        point = transform_points(step.frame.camera_in_base, self._lowest_point(step))[0]
+        return Candidate(point, None, None, None, "lowest point", handover=True)
 
-    def _hang_length(self, step: StepRecord) -> float | None:
-        """The farthest the towel has hung below the holder alone in this run. Hung from a
+    def _lowest_point(self, step: StepRecord) -> FloatArray:
+        """The lowest towel point in the optical frame. In the unfolding phase it also keeps
+        the farthest the towel has hung below the holder alone in this run: hung from a
         corner that is about its diagonal (the lowest point is the opposite corner); folds
         and twists only shorten it, and no two points of the towel lie farther apart than
         the diagonal, so the longest hang seen is the best estimate of it."""
         assert step.frame is not None
         assert step.grasp_point is not None
-        try:
-            lowest = lowest_towel_point(
-                step.frame, step.grasp_point, self.config.table, self._keep_out()
-            )
-        except PerceptionError:
-            return self._hang_m
-        hang = float(np.linalg.norm(lowest - step.grasp_point))
-        return hang if self._hang_m is None else max(hang, self._hang_m)
-
-    def _lowest(self, step: StepRecord) -> Candidate:
-        assert step.frame is not None
-        assert step.grasp_point is not None
         frame = step.frame
-        lowest = lowest_towel_point(frame, step.grasp_point, self.config.table, self._keep_out())
-        point = transform_points(frame.camera_in_base, lowest)[0]
-        return Candidate(point, None, None, None, "lowest point", handover=True)
+        q = self._q_cell()
+        flange = self.config.arms[self.free].flange_link
+        keep_out = np.array(
+            [self.model.tcp_pose(q, self.free)[:3, 3], self.model.frame_pose(q, flange)[:3, 3]]
+        )
+        lowest = lowest_towel_point(frame, step.grasp_point, self.config.table, keep_out)
+        if self.phase == "unfold":
+            hang = float(np.linalg.norm(lowest - step.grasp_point))
+            self._hang_m = hang if self._hang_m is None else max(hang, self._hang_m)
+        return lowest
 
     def _unfold_candidates(self, inference: Inference, frame: DepthFrame) -> list[Candidate]:
         """The mapping's targets first when its layers account for the towel; otherwise

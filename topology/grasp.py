@@ -17,22 +17,22 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 from unfold_towel.geometry import FloatArray, project_onto_polyline, values_along_polyline
+from unfold_towel.perception.corners import (
+    BORDER_PX,
+    GRIPPER_CLEARANCE_M,
+    OPPOSITE_CLEARANCE_M,
+)
 from unfold_towel.perception.features import EdgeKind
 from unfold_towel.topology.analysis import Analysis
 from unfold_towel.topology.configuration import FOLD, Configuration
 from unfold_towel.topology.graph import HIDDEN
 
 SAMPLE_PX = 3.0
-GRIPPER_CLEARANCE_M = 0.06
-"""Candidates closer than this to the grasp point would have gripper B collide with A."""
-BORDER_PX = 8.0
 NEAR_CORNER_FRACTION = 0.15
 """A target farther than this fraction of the upper side (at least 5 cm) from both corners
 next to the held one means neither is in view: a regrasp is proposed."""
 NEAR_CORNER_MIN_M = 0.05
 AGREE_M = 0.03
-OPPOSITE_CLEARANCE_M = 0.08
-"""Ranked targets keep this far in 3D from the lowest point, the opposite corner."""
 """Two configurations agree on a target when their targets lie this close in 3D."""
 
 

@@ -20,8 +20,9 @@ INSIDE_PX = 3.0
 """An edge of one layer this far inside another's outline shows it is in front."""
 TRUSTED_COVERAGE = 0.95
 """Layers that match the visible towel this well (intersection over union) found its
-edges: 0.973 or more in 95% of layered frames (seeds 0-299), at most 0.929 in 95% of
-physics frames (seeds 20-79), where the mapping's target is near a corner in 2%."""
+edges. ``bench topology`` counts the frames that reach it (``mapping_trusted_rate``):
+0.99 of layered frames, 0.02 of physics frames, where the mapping's target is near a
+corner in 2%."""
 
 
 def front_order(analysis: Analysis) -> list[int]:
