@@ -23,10 +23,16 @@ from unfold_towel.topology.graph import HIDDEN, FeatureGraph
 LEVEL_M = 0.005
 """Nodes closer in height than this are level: neither leads up from the other."""
 MAX_SIDE_LINKS = 16
+MAX_WAYS = 5000
+"""Ways up one side of a corner beyond which the features are a tangle, not layers.
+Layered towels need a few (at most 666 on layered seeds 0-499, true and detected
+features); 50 edge stretches on a crumpled physics frame gave over 200 000."""
+MAX_PAIRS = 1_000_000
+"""Pairs of ways up either side of a corner beyond which the same holds."""
 KINK_DEG = 25.0
+"""An outline turning less than this at a node is kinked there, not cornered."""
 CONCAVE_PX = 10.0
 """A layer's outline may dent inwards by this much (noise, a bent edge)."""
-"""An outline turning less than this at a node is kinked there, not cornered."""
 
 
 @dataclass(frozen=True)
@@ -213,8 +219,16 @@ def _close(
     nearer layers lie inside it.
     """
     best: tuple[float, list[int], list[int]] | None = None
-    rights = [(nodes, links, set(nodes[:-1])) for nodes, links in _sides(graph, right, budget)]
-    for left_nodes, left_links in _sides(graph, left, budget):
+    rights = [
+        (nodes, links, set(nodes[:-1])) for nodes, links in _sides(graph, corner, right, budget)
+    ]
+    lefts = _sides(graph, corner, left, budget)
+    if len(lefts) * len(rights) > MAX_PAIRS:
+        raise TopologyError(
+            f"the features are a tangle, not layers: {len(lefts)} by {len(rights)} ways "
+            f"lead up either side of one corner through {len(graph.heights_m) - 1} junctions"
+        )
+    for left_nodes, left_links in lefts:
         before_end = set(left_nodes[:-1])
         for right_nodes, right_links, right_before_end in rights:
             if before_end & set(right_nodes) or right_before_end & {left_nodes[-1]}:
@@ -237,25 +251,52 @@ def _close(
 
 
 def _sides(
-    graph: FeatureGraph, first: tuple[int, int], budget: list[int]
+    graph: FeatureGraph, corner: int, first: tuple[int, int], budget: list[int]
 ) -> list[tuple[list[int], list[int]]]:
     """Every way up from a corner that starts along ``first``: (nodes, links) climbing,
-    through junctions that can still serve a layer."""
+    through junctions that can still serve a layer.
+
+    A way that already bends both ways is dropped as it grows: it is part of the
+    outline of any layer it closes, which then fails :func:`_convex` at the same
+    nodes. Without this the ways multiply with every junction a dense tangle of
+    edges adds (a crumpled towel's frame took minutes); with it they stay few.
+    """
     heights = graph.heights_m
+    pixels = graph.pixels
     found: list[tuple[list[int], list[int]]] = []
-    stack = [([first[1]], [first[0]])]
+    # (nodes, links, least and greatest offset of the nodes before the last)
+    stack = [([first[1]], [first[0]], math.inf, -math.inf)]
     while stack:
-        nodes, links = stack.pop()
+        nodes, links, least, most = stack.pop()
         found.append((nodes, links))
+        if len(found) > MAX_WAYS:
+            raise TopologyError(
+                f"the features are a tangle, not layers: over {MAX_WAYS} ways lead up from "
+                f"one corner through {len(heights) - 1} junctions"
+            )
         node = nodes[-1]
         if node == graph.grasp or len(links) >= MAX_SIDE_LINKS:
             continue
+        before = pixels[nodes[-2] if len(nodes) > 1 else corner]
         for link, other in graph.neighbours(node):
             if other in nodes or budget[other] <= 0:
                 continue
-            if heights[other] > heights[node] + LEVEL_M:
-                stack.append(([*nodes, other], [*links, link]))
+            if heights[other] <= heights[node] + LEVEL_M:
+                continue
+            offset = _offset(before, pixels[node], pixels[other])
+            low, high = min(least, offset), max(most, offset)
+            if low <= -CONCAVE_PX and high >= CONCAVE_PX:
+                continue
+            stack.append(([*nodes, other], [*links, link], low, high))
     return found
+
+
+def _offset(before: np.ndarray, at: np.ndarray, after: np.ndarray) -> float:
+    """How far ``at`` stands off the line from ``before`` to ``after``, signed by side:
+    the measure :func:`_convex` takes at each corner of an outline."""
+    chord = after - before
+    length = max(math.hypot(float(chord[0]), float(chord[1])), 1e-9)
+    return float(chord[0] * (at[1] - before[1]) - chord[1] * (at[0] - before[0])) / length
 
 
 def _join(

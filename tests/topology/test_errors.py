@@ -7,6 +7,7 @@ from dataclasses import replace
 import pytest
 from unfold_towel.errors import TopologyError
 from unfold_towel.perception.features import Junction
+from unfold_towel.tasks.drawn_features import drawn_features
 from unfold_towel.topology.analysis import analyse
 
 from tests.topology.drawings import drawing, rectangle
@@ -64,3 +65,20 @@ def test_towel_running_out_of_the_image() -> None:
     p["L"] = (0.0, 1.3)  # below the bottom of the picture
     with pytest.raises(TopologyError, match="runs out of the image"):
         analyse(drawing(p, EDGES))
+
+
+def test_a_tangle_of_edges_fails_fast() -> None:
+    """A ladder of crossing edges has ways up from its lowest corner that double with
+    every rung (a crumpled towel's frame gave over 200 000): refused, not enumerated."""
+    points = {"G": (320.0, 60.0), "L": (320.0, 440.0)}
+    edges = []
+    rungs = 14
+    for k in range(rungs):
+        y = 80.0 + k * 340.0 / (rungs - 1)
+        points[f"{k}a"], points[f"{k}b"] = (318.0, y), (322.0, y)
+        for side in "ab":
+            above = [f"{k - 1}a", f"{k - 1}b"] if k else ["G"]
+            edges += [(name, f"{k}{side}", "outline") for name in above]
+    edges += [(f"{rungs - 1}{side}", "L", "outline") for side in "ab"]
+    with pytest.raises(TopologyError, match="a tangle, not layers"):
+        analyse(drawn_features(points, edges))
