@@ -289,7 +289,10 @@ class UnfoldTask:
         if self.capture_failures > self.task.capture_retries:
             self.fault = True
             return State.ABORTED, f"{why}; gave up after {self.capture_failures} tries"
-        return retry, f"{why}; retrying the capture"
+        # The same still cloth would fail the same way at once: a swinging towel or a
+        # camera that hiccupped is given the settling time first.
+        self._settle_until = self.cell.clock.now() + self.task.settle_s
+        return retry, f"{why}; retrying the capture after {self.task.settle_s:.1f} s"
 
     def _infer(self) -> tuple[State, str] | None:
         step = self.steps[-1]

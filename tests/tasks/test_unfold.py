@@ -159,6 +159,9 @@ def test_a_camera_timeout_is_retried(config: CellConfig, planner: GraspPlanner) 
     path = _path(outcome)
     assert path[:3] == [("start", "capture"), ("capture", "capture"), ("capture", "infer")]
     assert "no frame within" in outcome.transitions[1].reason
+    # The retry waits for the cloth to settle rather than asking again at once.
+    retried, captured = outcome.transitions[1], outcome.transitions[2]
+    assert captured.time_s - retried.time_s >= 1.0  # run_scenario's settle_s
     assert outcome.state is not State.ABORTED
 
 
