@@ -25,8 +25,9 @@ LEVEL_M = 0.005
 MAX_SIDE_LINKS = 16
 MAX_WAYS = 5000
 """Ways up one side of a corner beyond which the features are a tangle, not layers.
-Layered towels need a few (at most 666 on layered seeds 0-499, true and detected
-features); 50 edge stretches on a crumpled physics frame gave over 200 000."""
+Layered towels need a few hundred at most; the 50 edge stretches of a crumpled
+physics frame (``bench topology --source physics --seed 100``) gave too many to
+enumerate, and the pairs of ways to try grow with their square."""
 MAX_PAIRS = 1_000_000
 """Pairs of ways up either side of a corner beyond which the same holds."""
 KINK_DEG = 25.0
