@@ -25,9 +25,10 @@ LEVEL_M = 0.005
 MAX_SIDE_LINKS = 16
 MAX_WAYS = 5000
 """Ways up one side of a corner beyond which the features are a tangle, not layers.
-Layered towels need a few hundred at most; the 50 edge stretches of a crumpled
-physics frame (``bench topology --source physics --seed 100``) gave too many to
-enumerate, and the pairs of ways to try grow with their square."""
+Layered towels stay below it (``bench topology --source layered`` gives the same
+results with it as without); the 50 edge stretches of a crumpled physics frame
+(``bench topology --source physics --seed 100``) gave too many to enumerate, and the
+pairs of ways to try grow with their square."""
 MAX_PAIRS = 1_000_000
 """Pairs of ways up either side of a corner beyond which the same holds."""
 KINK_DEG = 25.0
@@ -294,7 +295,8 @@ def _sides(
 
 def _offset(before: np.ndarray, at: np.ndarray, after: np.ndarray) -> float:
     """How far ``at`` stands off the line from ``before`` to ``after``, signed by side:
-    the measure :func:`_convex` takes at each corner of an outline."""
+    what :func:`_convex` measures at each corner of an outline, and :func:`_sides` as a
+    way grows."""
     chord = after - before
     length = max(math.hypot(float(chord[0]), float(chord[1])), 1e-9)
     return float(chord[0] * (at[1] - before[1]) - chord[1] * (at[0] - before[0])) / length
@@ -335,12 +337,8 @@ def _convex(graph: FeatureGraph, nodes: list[int]) -> bool:
     its outline. Each corner is measured by how far it stands off the line through its
     neighbours, which stays steady where a short edge's direction would not."""
     a = graph.pixels[nodes]
-    before, after = np.roll(a, 1, axis=0), np.roll(a, -1, axis=0)
-    chord = after - before
-    lengths = np.maximum(np.hypot(chord[:, 0], chord[:, 1]), 1e-9)
-    offsets = chord[:, 0] * (a[:, 1] - before[:, 1]) - chord[:, 1] * (a[:, 0] - before[:, 0])
-    offsets = offsets / lengths
-    return bool(offsets.min() > -CONCAVE_PX or offsets.max() < CONCAVE_PX)
+    offsets = [_offset(a[k - 1], a[k], a[(k + 1) % len(a)]) for k in range(len(a))]
+    return min(offsets) > -CONCAVE_PX or max(offsets) < CONCAVE_PX
 
 
 def _area(graph: FeatureGraph, nodes: list[int]) -> float:
