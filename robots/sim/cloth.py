@@ -5,7 +5,9 @@ stretching, shell bending elasticity gives it terry cloth's drape, and flex
 self-collision keeps layers from passing through each other. Each gripper is
 a mocap body; closing it activates connect equalities to the cloth vertices
 between its fingers (anchored where they are, squeezed onto the finger plane),
-opening deactivates them. Every gripper/vertex equality exists from compile
+opening deactivates them. Of each sheet between the fingers, only the vertex
+nearest the TCP is held firmly; the others are held compliantly, because the grid
+is coarser than a pad (see CAUGHT_SOLREF). Every gripper/vertex equality exists from compile
 time, inactive, because activating a constraint is cheap and recompiling is not.
 """
 
@@ -25,6 +27,15 @@ TIMESTEP_S = 0.004
 """Explicit bending at a held corner flutters at 5 ms; 4 ms is stable and still cheap."""
 GRIPPER_SOLREF = (0.005, 1.0)
 GRIPPER_SOLIMP = (0.99, 0.999, 0.001, 0.5, 2.0)
+CAUGHT_SOLREF = (0.2, 1.0)
+"""For the vertices a gripper catches beyond the one nearest its TCP on the same sheet.
+A pad 12 mm across holds a point of the cloth, which bends sharply at the pad's edge;
+the 2.5 cm grid cannot bend there, so holding every caught vertex firmly clamped a
+5 cm patch in its grasped orientation and skewed a towel spread between two corners
+(on a 0.35 x 0.45 m towel held by both corners, its free corners hung 0.29 and 0.24 m
+down instead of 0.35 m). Held this softly they yield to the cloth's weight, as cloth
+at a pad's edge does, and still carry a wrist's turn to the towel, as pad friction does
+(a half turn of the holder turned a hanging towel by 178 degrees)."""
 SETTLE_DRAG_TIME_S = 0.3
 """Time constant of the still-air drag applied to each vertex; it damps the
 pendulum swing of a hanging towel without changing where it comes to rest."""
@@ -86,6 +97,12 @@ class ClothWorld:
         self.model.dof_damping[:] = self._vertex_mass / SETTLE_DRAG_TIME_S
         self.grid_uv = towel.grid_uv()
         self.faces = towel.grid_faces()
+        self._neighbours: list[set[int]] = [set() for _ in range(nu * nv)]
+        for a, b in np.concatenate(
+            [self.faces[:, [0, 1]], self.faces[:, [1, 2]], self.faces[:, [2, 0]]]
+        ):
+            self._neighbours[int(a)].add(int(b))
+            self._neighbours[int(b)].add(int(a))
         mujoco.mj_forward(self.model, self.data)
 
     def _xml(self) -> str:
@@ -210,7 +227,28 @@ class ClothWorld:
         eq = self._eq_base[name] + index
         self.model.eq_data[eq, 0:3] = anchors_in_tcp
         self.model.eq_data[eq, 3:6] = 0.0
+        self.model.eq_solref[eq] = CAUGHT_SOLREF
+        self.model.eq_solref[eq[self._pad_points(index, anchors_in_tcp)]] = GRIPPER_SOLREF
         self.data.eq_active[eq] = 1
+
+    def _pad_points(self, index: npt.NDArray[np.int64], anchors: FloatArray) -> list[int]:
+        """Positions in ``index`` of the vertex nearest the TCP on each sheet: each set of
+        caught vertices joined through the grid (a fold or a layer behind pinched with a
+        corner is a sheet of its own, and held as firmly)."""
+        caught = {int(k): i for i, k in enumerate(index)}
+        distance = np.linalg.norm(anchors, axis=1)
+        firm: list[int] = []
+        unseen = set(caught)
+        while unseen:
+            sheet, frontier = set(), [unseen.pop()]
+            while frontier:
+                k = frontier.pop()
+                sheet.add(k)
+                joined = self._neighbours[k] & unseen
+                unseen -= joined
+                frontier.extend(joined)
+            firm.append(min((caught[k] for k in sheet), key=lambda i: distance[i]))
+        return firm
 
     def open(self, name: str) -> None:
         base = self._eq_base[name]

@@ -60,10 +60,10 @@ def test_on_layered_frames_the_first_corner_is_mostly_one_next_to_the_held_one(
 def test_on_draped_cloth_the_corner_in_view_is_found_where_the_mapping_misses(
     config: CellConfig,
 ) -> None:
-    """Physics seed 28, a clean corner hang whose side corners curl in front of the towel:
-    the layers cover a sliver of it and their target lies 40 cm from both neighbouring
-    corners on the towel, while the first corner in view is one of them."""
-    simulated = simulated_frame(config, "physics", 28)
+    """Physics seed 22, a towel hung with a fold pinched in at the held corner: the layers'
+    target lies 30 cm from both neighbouring corners on the towel, while the first corner
+    in view is one of them."""
+    simulated = simulated_frame(config, "physics", 22)
     features, corners = _corners(config, simulated)
     gravity = simulated.frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
     mapped = infer_topology(features, gravity).grasp

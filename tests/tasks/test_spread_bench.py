@@ -10,12 +10,12 @@ from unfold_towel.tasks.spread_bench import CASES, run_case, run_spread_bench
 @pytest.mark.parametrize(
     ("seed", "case", "neighbours_held", "unfolded"),
     [
-        # A 0.78 x 0.43 m towel taken by its neighbouring corner hangs open: DONE is right.
-        (5, "neighbour", True, True),
-        # The right corners, but the towel hangs folded in a triangle below them.
-        (0, "neighbour", True, False),
+        # A towel taken by its neighbouring corner hangs open: DONE is right.
+        (2, "neighbour", True, True),
+        # The right corners, but the towel hangs bunched and slanted below them.
+        (3, "neighbour", True, False),
         # The opposite corner, what lowest-point regrasping takes.
-        (5, "opposite", False, False),
+        (0, "opposite", False, False),
         # A point inside the towel: the old check (top straight, nothing beyond the
         # grippers) called this one spread.
         (1, "inside", False, False),

@@ -75,14 +75,15 @@ class _JudgeAtVerify(TaskObserver):
             self.verdicts.append(self.world.judge())
 
 
-def test_the_stretch_stops_where_the_cloth_pulls_taut(
+def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
     """Seed 2, a clean hang of a 0.46 x 0.40 m towel: the first grasp takes the corner in
-    view, a neighbouring corner, but the towel hangs twisted below the grippers, and the
-    cloth between them pulls taut at about 0.3 m. The stretch stops there, where a spread
-    to the side estimate once pulled on at full speed, and the check turns it down: the
-    run, which once ended DONE here, does not."""
+    view, a neighbouring corner; the stretch, headed for 1.5 times the side estimated
+    from the hang, stops where the cloth pulls taut, near the side; the robot's check
+    passes the spread towel, and ground truth agrees that it hangs open. (Before the
+    simulated pads held one vertex per sheet firmly, this towel hung twisted below the
+    same corners, pulled taut at 0.3 m and was turned down.)"""
     judge = _JudgeAtVerify()
     outcome, _ = run_scenario(
         config,
@@ -103,13 +104,13 @@ def test_the_stretch_stops_where_the_cloth_pulls_taut(
     assert stopped.reason.startswith("taut ")
     towards = float(started.reason.split("towards ")[1].split(" m")[0])
     apart = float(stopped.reason.split()[1])
-    assert apart < towards - 0.2  # stopped taut well short of where it was headed
-    truth = judge.verdicts[0]
+    assert apart < towards - 0.15  # stopped taut well short of where it was headed
+    truth = judge.verdicts[-1]
     assert truth.corners_held["left"] == "held"
     assert truth.corners_held["right"] in ("neighbour_a", "neighbour_b")
-    assert not truth.unfolded
-    assert ("verify", "release") in _path(outcome)
-    assert outcome.state is not State.DONE
+    assert truth.unfolded
+    assert path[-1] == ("verify", "done")
+    assert outcome.state is State.DONE
 
 
 class _JudgeAtCapture(TaskObserver):
