@@ -17,11 +17,12 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from unfold_towel.arms.errors import PlanningError
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.ik import GraspPose
 from unfold_towel.arms.trajectory import ArmTrajectory
-from unfold_towel.configs.cell import ArmName
+from unfold_towel.configs.cell import ArmName, TableConfig
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import (
     FloatArray,
@@ -40,6 +41,9 @@ OUTSIDE_FRACTION = 0.15
 GRIPPER_RADIUS_M = 0.07
 SLAB_M = 0.3
 """Towel points lie within this distance of the grippers along the viewing axis."""
+TABLE_MARGIN_M = 0.03
+"""Points this close to the stand are the stand: its face, 2 m from the camera, reads
+about a centimetre off, and a camera to one side sees it beside a long spread."""
 BOTTOM_BINS = 10
 BOTTOM_UNEVEN_FRACTION = 0.15
 """Between the outermost bins, the towel's lowest point may vary by this fraction of its
@@ -215,6 +219,7 @@ def check_spread(
     free_tcp: HomogeneousMatrix,
     free_holding: bool,
     side_estimate_m: float | None,
+    table: TableConfig,
     hang_m: float | None = None,
 ) -> SpreadCheck:
     """Whether the towel hangs spread between the grippers, from one frame.
@@ -253,6 +258,7 @@ def check_spread(
         & (points[:, 2] <= max(a[2], b[2]) + 0.05)
         & (np.linalg.norm(points - a, axis=1) > GRIPPER_RADIUS_M)
         & (np.linalg.norm(points - b, axis=1) > GRIPPER_RADIUS_M)
+        & ~_on_table(points, table)
     )
     towel = points[keep]
     if len(towel) < 100:
@@ -287,6 +293,17 @@ def check_spread(
     if hang_m is not None:
         reason += f", spanning {spans:.2f} m of the {hang_m:.2f} m it hung from a corner"
     return SpreadCheck(spread, reason, apart, fraction, outside, depth, uneven)
+
+
+def _on_table(points: FloatArray, table: TableConfig) -> npt.NDArray[np.bool_]:
+    (x0, x1), (y0, y1), m = table.x_range_m, table.y_range_m, TABLE_MARGIN_M
+    return (
+        (points[:, 0] >= x0 - m)
+        & (points[:, 0] <= x1 + m)
+        & (points[:, 1] >= y0 - m)
+        & (points[:, 1] <= y1 + m)
+        & (points[:, 2] <= table.height_m + m)
+    )
 
 
 def _bottom(

@@ -166,6 +166,7 @@ def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
         model.tcp_pose(world.q, free),
         cell.grippers[free].holding(),
         believed_side,
+        config.table,
     )
     truth = world.judge()
     taut_top = (

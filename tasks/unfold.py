@@ -750,6 +750,7 @@ class UnfoldTask:
             self.model.tcp_pose(q, self.free),
             self.cell.grippers[self.free].holding(),
             self._chosen.side_length_m if self._chosen else None,
+            self.config.table,
             self._hang_m,
         )
         step = self.steps[-1]

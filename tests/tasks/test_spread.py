@@ -11,9 +11,12 @@ PLANE_X_M = 0.55
 TOP_Z_M = 1.4
 
 
-def _hanging_sheet(config: CellConfig, width_m: float, depth_m: float) -> DepthFrame:
+def _hanging_sheet(
+    config: CellConfig, width_m: float, depth_m: float, centre_y_m: float = 0.0
+) -> DepthFrame:
     """Depth of a flat sheet in the plane x = 0.55 m facing the camera, its top edge
-    straight between y = +-width/2 at the grippers' height, hanging depth_m below."""
+    straight between y = centre +- width/2 at the grippers' height, hanging depth_m
+    below; behind it, the front face of the stand the arms sit on."""
     camera = config.camera
     intrinsics = camera.camera_info.intrinsics
     camera_in_base = camera.pose_in_base.matrix
@@ -30,10 +33,15 @@ def _hanging_sheet(config: CellConfig, width_m: float, depth_m: float) -> DepthF
     origin = camera_in_base[:3, 3]
     t = (PLANE_X_M - origin[0]) / rays_base[..., 0]
     hit = origin + t[..., None] * rays_base
-    on_sheet = (np.abs(hit[..., 1]) <= width_m / 2) & (hit[..., 2] <= TOP_Z_M)
+    on_sheet = (np.abs(hit[..., 1] - centre_y_m) <= width_m / 2) & (hit[..., 2] <= TOP_Z_M)
     on_sheet &= hit[..., 2] >= TOP_Z_M - depth_m
+    table = config.table
+    t_stand = (table.x_range_m[1] - origin[0]) / rays_base[..., 0]
+    stand = origin + t_stand[..., None] * rays_base
+    on_stand = (stand[..., 1] >= table.y_range_m[0]) & (stand[..., 1] <= table.y_range_m[1])
+    on_stand &= (stand[..., 2] >= 0.0) & (stand[..., 2] <= table.height_m)
     # Depth along the optical axis is the ray parameter times the ray's z (1 here).
-    depth = np.where(on_sheet, t, 0.0).astype(np.float32)
+    depth = np.where(on_sheet, t, np.where(on_stand, t_stand, 0.0)).astype(np.float32)
     return DepthFrame(depth, intrinsics, camera_in_base, camera.frame_id, 0.0)
 
 
@@ -45,7 +53,18 @@ def _tcp(y: float) -> np.ndarray:
 
 def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
     frame = _hanging_sheet(config, 0.4, 0.3)
-    check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, hang_m=0.5)
+    check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
+    assert check.spread, check.reason
+
+
+def test_the_stand_beside_a_long_spread_is_not_taken_for_cloth(config: CellConfig) -> None:
+    """A 0.83 m side spread off to one side, as the right arm spreads a long towel: the
+    camera, off to that side, sees the stand's face within the slab the check looks in.
+    Counted as cloth, it put 24% of the towel "beyond the grippers" of a towel that
+    hung open (development seed 2002)."""
+    frame = _hanging_sheet(config, 0.83, 0.42, centre_y_m=-0.415)
+    check = check_spread(frame, _tcp(0.0), _tcp(-0.83), True, 0.83, config.table)
+    assert check.outside_fraction < 0.01, check.reason
     assert check.spread, check.reason
 
 
@@ -55,6 +74,6 @@ def test_a_towel_that_hung_longer_than_its_spread_spans_is_not_spread(
     """The same picture, but from one corner the towel hung 0.9 m: spread by two
     neighbouring corners it would span about that, so cloth is still folded away."""
     frame = _hanging_sheet(config, 0.4, 0.3)
-    check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, hang_m=0.9)
+    check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.9)
     assert not check.spread
     assert "spanning 0.50 m of the 0.90 m" in check.reason
