@@ -12,6 +12,8 @@ import sysconfig
 from pathlib import Path
 from typing import Annotated, Any, Literal, get_args, get_origin
 
+import numpy as np
+import numpy.typing as npt
 import yaml
 from pydantic import (
     AfterValidator,
@@ -216,6 +218,22 @@ class TableConfig(_Strict):
     height_m: NonNegativeFloat
     x_range_m: Range
     y_range_m: Range
+
+    def near(
+        self, points_in_base: npt.NDArray[np.float64], margin_m: float
+    ) -> npt.NDArray[np.bool_]:
+        """Which of the (n, 3) points lie in the table's box or within ``margin_m`` of it:
+        what a camera sees there is the table, however the depth noise scatters it."""
+        (x0, x1), (y0, y1), m = self.x_range_m, self.y_range_m, margin_m
+        p = points_in_base
+        result: npt.NDArray[np.bool_] = (
+            (p[:, 0] >= x0 - m)
+            & (p[:, 0] <= x1 + m)
+            & (p[:, 1] >= y0 - m)
+            & (p[:, 1] <= y1 + m)
+            & (p[:, 2] <= self.height_m + m)
+        )
+        return result
 
 
 class PlanningConfig(_Strict):

@@ -50,20 +50,12 @@ def lowest_towel_point(
     grasp = transform_points(frame.camera_in_base, grasp_point_camera_m)[0]
     view, side = view_axes(grasp, frame.camera_in_base[:3, 3])
     offset = points - grasp
-    (x0, x1), (y0, y1) = table.x_range_m, table.y_range_m
-    on_table = (
-        (points[:, 0] >= x0 - OFF_SURFACE_M)
-        & (points[:, 0] <= x1 + OFF_SURFACE_M)
-        & (points[:, 1] >= y0 - OFF_SURFACE_M)
-        & (points[:, 1] <= y1 + OFF_SURFACE_M)
-        & (points[:, 2] <= table.height_m + OFF_SURFACE_M)
-    )
     towel = (
         (np.abs(offset @ view) <= SLAB_DEPTH_M)
         & (np.abs(offset @ side) <= SLAB_SIDE_M)
         & (offset[:, 2] < -BELOW_GRIPPER_M)
         & (points[:, 2] > OFF_SURFACE_M)
-        & ~on_table
+        & ~table.near(points, OFF_SURFACE_M)
     )
     for point in np.asarray(keep_out_in_base, dtype=np.float64).reshape(-1, 3):
         towel &= np.linalg.norm(points - point, axis=1) > GRIPPER_KEEP_OUT_M

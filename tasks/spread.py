@@ -17,7 +17,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 from unfold_towel.arms.errors import PlanningError
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.ik import GraspPose
@@ -258,7 +257,7 @@ def check_spread(
         & (points[:, 2] <= max(a[2], b[2]) + 0.05)
         & (np.linalg.norm(points - a, axis=1) > GRIPPER_RADIUS_M)
         & (np.linalg.norm(points - b, axis=1) > GRIPPER_RADIUS_M)
-        & ~_on_table(points, table)
+        & ~table.near(points, TABLE_MARGIN_M)
     )
     towel = points[keep]
     if len(towel) < 100:
@@ -293,17 +292,6 @@ def check_spread(
     if hang_m is not None:
         reason += f", spanning {spans:.2f} m of the {hang_m:.2f} m it hung from a corner"
     return SpreadCheck(spread, reason, apart, fraction, outside, depth, uneven)
-
-
-def _on_table(points: FloatArray, table: TableConfig) -> npt.NDArray[np.bool_]:
-    (x0, x1), (y0, y1), m = table.x_range_m, table.y_range_m, TABLE_MARGIN_M
-    return (
-        (points[:, 0] >= x0 - m)
-        & (points[:, 0] <= x1 + m)
-        & (points[:, 1] >= y0 - m)
-        & (points[:, 1] <= y1 + m)
-        & (points[:, 2] <= table.height_m + m)
-    )
 
 
 def _bottom(

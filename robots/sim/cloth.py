@@ -6,9 +6,9 @@ self-collision keeps layers from passing through each other. Each gripper is
 a mocap body; closing it activates connect equalities to the cloth vertices
 between its fingers (anchored where they are, squeezed onto the finger plane),
 opening deactivates them. Of each sheet between the fingers, only the vertex
-nearest the TCP is held firmly; the others are held compliantly, because the grid
-is coarser than a pad (see CAUGHT_SOLREF). Every gripper/vertex equality exists from compile
-time, inactive, because activating a constraint is cheap and recompiling is not.
+nearest the TCP is held firmly, the others compliantly: the grid is coarser than
+a pad (CAUGHT_SOLREF). Every gripper/vertex equality exists from compile time,
+inactive, because activating a constraint is cheap and recompiling is not.
 """
 
 from __future__ import annotations
