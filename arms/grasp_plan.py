@@ -8,7 +8,7 @@ is an error, so a caller holding a plan holds something safe to execute.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -117,10 +117,19 @@ class GraspPlanner:
         self._check_path(arm, q_start, trajectory)
         return trajectory
 
-    def plan_home(self, arm: ArmName, q_start: JointConfiguration) -> ArmTrajectory:
+    def plan_home(
+        self, arm: ArmName, q_start: JointConfiguration, came_by: Sequence[FloatArray] = ()
+    ) -> ArmTrajectory:
         """``arm`` back to its home configuration: straight there, or, when that joint path
         sweeps through the other arm (a free gripper letting go right beside the holder's),
-        first backing the TCP away along one of :data:`BACK_OFF_M` and home from there."""
+        first backing the TCP away along one of :data:`BACK_OFF_M` and home from there, or,
+        when those collide too (an arm low beside the stand), back the way it came.
+
+        ``came_by`` holds the arm's configurations at the start of each segment it has
+        moved along since it was last home, oldest first. Every segment is a straight line
+        in joint space, checked clear when it was planned, and run backwards it sweeps the
+        same line; the retrace is checked again all the same, since the other arm may have
+        moved since."""
         chain = self.cell.arms[arm]
         q_start = np.asarray(q_start, dtype=np.float64)
         try:
@@ -143,7 +152,33 @@ class GraspPlanner:
                     failure = error
                     continue
                 return ArmTrajectory(arm, chain.joint_names, back.segments + home.segments)
+        if came_by:
+            try:
+                return self._retrace(arm, q_start, [*reversed(came_by), chain.home])
+            except PlanningError as error:
+                failure = error
         raise failure
+
+    def _retrace(
+        self, arm: ArmName, q_start: FloatArray, waypoints: Sequence[FloatArray]
+    ) -> ArmTrajectory:
+        """Through ``waypoints``, each leg checked the way it was first travelled: the
+        swept-line check lets a path graze its clearance by half a step between the
+        configurations it samples, and run from the other end it samples others."""
+        chain = self.cell.arms[arm]
+        segments: list[Segment] = []
+        as_travelled: list[Segment] = []
+        previous = q_start[chain.q_indices]
+        for goal in waypoints:
+            if np.allclose(goal, previous, atol=1e-6):
+                continue
+            segments.append(plan_segment(chain, "retrace", previous, goal))
+            as_travelled.insert(0, plan_segment(chain, "retrace", goal, previous))
+            previous = np.asarray(goal, dtype=np.float64)
+        if not segments:
+            raise PlanningError(f"{arm} arm: no way back to retrace")
+        self._check_path(arm, q_start, ArmTrajectory(arm, chain.joint_names, tuple(as_travelled)))
+        return ArmTrajectory(arm, chain.joint_names, tuple(segments))
 
     def plan_to_pose(
         self,

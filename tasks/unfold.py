@@ -98,9 +98,12 @@ class UnfoldTask:
         self.regrasps = 0
         self.grasps = 0
         self._turned_for = -1
+        """The step index whose frame already shows the towel turned."""
         self._carried_for = -1
         """The grasp count for which the towel was already carried into reach."""
-        """The step index whose frame already shows the towel turned."""
+        self._came_by: dict[ArmName, list[FloatArray]] = {arm: [] for arm in config.arms}
+        """Per arm, where each segment it was sent along since it was last sent home
+        started: the way back when no other way home is clear."""
         self.capture_failures = 0
         self.fault = False
         self.reason = ""
@@ -256,6 +259,10 @@ class UnfoldTask:
         self._commanded = True
         self._motion = self.cell.arms[arm].execute(trajectory)
         self._deadline = trajectory.duration_s
+        if what == "return":
+            self._came_by[arm] = []
+        else:
+            self._came_by[arm].extend(segment.start for segment in trajectory.segments)
 
     def _grip(self, arm: ArmName, close: bool) -> None:
         gripper = self.cell.grippers[arm]
@@ -778,7 +785,7 @@ class UnfoldTask:
 
     def _start_return(self) -> None:
         q = self._q_cell()
-        trajectory = self.planner.plan_home(self.free, q)
+        trajectory = self.planner.plan_home(self.free, q, self._came_by[self.free])
         self._execute(self.free, trajectory, "return")
         self._settle_until = -1.0
 
