@@ -31,11 +31,10 @@ CAUGHT_SOLREF = (0.2, 1.0)
 """For the vertices a gripper catches beyond the one nearest its TCP on the same sheet.
 A pad 12 mm across holds a point of the cloth, which bends sharply at the pad's edge;
 the 2.5 cm grid cannot bend there, so holding every caught vertex firmly clamped a
-5 cm patch in its grasped orientation and skewed a towel spread between two corners
-(on a 0.35 x 0.45 m towel held by both corners, its free corners hung 0.29 and 0.24 m
-down instead of 0.35 m). Held this softly they yield to the cloth's weight, as cloth
-at a pad's edge does, and still carry a wrist's turn to the towel, as pad friction does
-(a half turn of the holder turned a hanging towel by 178 degrees)."""
+5 cm patch in its grasped orientation and skewed a towel spread between two corners.
+Held this softly they yield to the cloth's weight, as cloth at a pad's edge does, and
+still carry a wrist's turn to the towel, as pad friction does; much softer (1 s) and a
+half turn of the wrist barely turns the towel. Both are tests (tests/robots/sim)."""
 SETTLE_DRAG_TIME_S = 0.3
 """Time constant of the still-air drag applied to each vertex; it damps the
 pendulum swing of a hanging towel without changing where it comes to rest."""

@@ -92,7 +92,7 @@ def test_grippers_move_and_release_the_cloth(config: CellConfig) -> None:
 
 
 def test_pinched_fold_holds_extra_cloth(config: CellConfig) -> None:
-    # Seed 1: on this coarse grid, seed 4's fold flutters next to the gripper for 25 s.
+    # Seed 1: on this coarse grid, seed 4's fold still flutters at the 12 s settle limit.
     world, _ = _hung(config, 1, HangStyle.PINCHED_FOLD)
     assert len(world.pinched(config.hold.arm)) > 3
 
@@ -119,8 +119,8 @@ def test_a_corner_turned_in_the_fingers_still_lets_the_towel_hang_open(
 ) -> None:
     """A 5 cm grid cannot bend inside a 12 mm pad: held firmly, the caught patch of a
     corner turned in the fingers skews the whole towel (holding every caught vertex
-    firmly, the free corner below it rose 7.5 cm and the cloth did not come to rest in
-    6 s). Only the pad's vertex is firm; the rest yields."""
+    firmly, as the sim did before, this test fails: the cloth does not come to rest
+    in 6 s). Only the pad's vertex is firm; the rest yields."""
     world, towel = _held_by_its_top_corners(config)
     name = list(config.arms)[1]
     start = world.gripper_pose(name)
