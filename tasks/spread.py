@@ -13,7 +13,7 @@ Simulation ground truth judges the same moment separately, in the benchmark.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -151,22 +151,31 @@ def _spread_targets(
     return lambda distance: spread_poses(holder_tcp, free_tcp, free_base, camera, distance)
 
 
+def spread_distances(apart_m: float, side_m: float) -> list[float]:
+    """Where the quick spread may take the free gripper, in the order to try: most of the
+    way the cloth surely spans (:data:`SPREAD_START_FRACTION`) and a little short of it;
+    then, for grippers that would collide that close together (the side estimated short
+    from a hang that a fold shortened), out to their present distance, which the cloth
+    between them spans too."""
+    start = SPREAD_START_FRACTION * min(apart_m, side_m)
+    further = (SPREAD_START_FRACTION * apart_m, 0.85 * apart_m, apart_m)
+    return [start, 0.9 * start, 0.8 * start, *(d for d in further if d > start)]
+
+
 def plan_spread(
     planner: GraspPlanner,
     free: ArmName,
     q: JointConfiguration,
-    length_m: float,
-    fractions: tuple[float, ...],
+    distances: Sequence[float],
     label: str,
 ) -> tuple[ArmTrajectory, float]:
-    """Draw the free gripper level with the holder, ``length_m`` away across the view,
-    or the largest fraction of it the arm can reach; returns the move and the distance.
-    Straight there first, then through home for an arm low down in a reaching pose."""
+    """Draw the free gripper level with the holder, across the view, to the first of
+    ``distances`` the arm can reach; returns the move and the distance. Straight there
+    first, then through home for an arm low down in a reaching pose."""
     targets = _spread_targets(planner, free, q)
     errors: list[str] = []
     for plan in (planner.plan_to_pose, planner.plan_to_pose_via_home):
-        for fraction in fractions:
-            distance = fraction * length_m
+        for distance in distances:
             for target in targets(distance):
                 try:
                     return plan(free, target, q, label), distance

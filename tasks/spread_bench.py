@@ -34,20 +34,18 @@ from unfold_towel.robots.sim.backend import SimWorld, sim_cell
 from unfold_towel.tasks.approach import approach_directions
 from unfold_towel.tasks.episode_bench import planner_for
 from unfold_towel.tasks.spread import (
-    SPREAD_START_FRACTION,
     TOP_STRAIGHT_FRACTION,
     TautWatch,
     check_spread,
     plan_spread,
     plan_stretch,
+    spread_distances,
 )
 from unfold_towel.tasks.unfold import TICK_S
 
 CASES = ("neighbour", "short_of_corner", "opposite", "mid_side", "inside")
 TAUT_TOP_OUTSIDE_FRACTION = 0.03
 """The baseline check's allowance for cloth beyond the grippers."""
-SPREAD_FRACTIONS = (1.0, 0.9, 0.8)
-"""As the task tries them for a believed corner."""
 
 
 @dataclass(frozen=True)
@@ -150,9 +148,9 @@ def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
             model.tcp_pose(world.q, free)[:3, 3] - model.tcp_pose(world.q, holder)[:3, 3]
         )
     )
-    start = SPREAD_START_FRACTION * min(apart, believed_side)
     try:
-        spread, _ = plan_spread(planner, free, world.q, start, SPREAD_FRACTIONS, "spread")
+        distances = spread_distances(apart, believed_side)
+        spread, _ = plan_spread(planner, free, world.q, distances, "spread")
     except PlanningError as error:
         return done("cannot spread", str(error))
     cell.arms[free].execute(spread).wait(spread.duration_s + timeout)

@@ -37,11 +37,11 @@ from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.spread import (
-    SPREAD_START_FRACTION,
     TautWatch,
     check_spread,
     plan_spread,
     plan_stretch,
+    spread_distances,
 )
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.topology.grasp import ranked_targets
@@ -600,18 +600,15 @@ class UnfoldTask:
             # Without a size estimate (the baseline), that line stands for the side.
             apart = float(np.linalg.norm(between))
             self._side_m = chosen.side_length_m or apart
-            start = SPREAD_START_FRACTION * min(apart, self._side_m)
-            return self._start_spread(State.SPREAD, (1.0, 0.9, 0.8), start)
+            return self._start_spread(State.SPREAD, spread_distances(apart, self._side_m))
         step.outcome = f"grasped a point {chosen.corner_distance_m * 100:.0f} cm from the corner"
         assert chosen.along_m is not None
-        return self._start_spread(State.TAUT, (0.95, 0.85), chosen.along_m)
+        return self._start_spread(State.TAUT, [0.95 * chosen.along_m, 0.85 * chosen.along_m])
 
-    def _start_spread(
-        self, state: State, fractions: tuple[float, ...], length_m: float
-    ) -> tuple[State, str]:
+    def _start_spread(self, state: State, distances: Sequence[float]) -> tuple[State, str]:
         try:
             trajectory, distance = plan_spread(
-                self.planner, self.free, self._q_cell(), length_m, fractions, state.value
+                self.planner, self.free, self._q_cell(), distances, state.value
             )
         except PlanningError as error:
             self._after_return = State.CAPTURE

@@ -1,11 +1,15 @@
-"""The spread check on a drawn frame: a flat towel hanging between the two grippers."""
+"""The spread check on a drawn frame (a flat towel hanging between the two grippers), and
+where the spread goes."""
 
 from __future__ import annotations
 
 import numpy as np
+from unfold_towel.arms.grasp_plan import GraspPlanner
+from unfold_towel.arms.ik import GraspPose
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.frame import DepthFrame
-from unfold_towel.tasks.spread import check_spread
+from unfold_towel.geometry import JointConfiguration
+from unfold_towel.tasks.spread import check_spread, plan_spread, spread_distances
 
 PLANE_X_M = 0.55
 TOP_Z_M = 1.4
@@ -77,3 +81,25 @@ def test_a_towel_that_hung_longer_than_its_spread_spans_is_not_spread(
     check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.9)
     assert not check.spread
     assert "spanning 0.50 m of the 0.90 m" in check.reason
+
+
+def test_grippers_too_close_for_the_short_spread_go_straight_to_where_they_are(
+    planner: GraspPlanner, q_hold: JointConfiguration
+) -> None:
+    """A flap folded behind shortened the hang, so the side estimate (0.21 m) is short of
+    the cloth that already spans the grippers (0.29 m): side by side that close the free
+    gripper has no straight way, and the move through home swung the arm past the towel
+    (in development episodes it collided too, and the grasp was let go)."""
+    point = np.array([0.394, -0.139, 1.097])  # below and beside the holder, reached from above
+    grasp = planner.plan("right", GraspPose(point, np.array([0.0, 0.0, -1.0])), q_hold)
+    reach = grasp.trajectory
+    q = planner.cell.with_arm(q_hold, "right", reach.at_time(reach.duration_s)[0])
+    apart = float(
+        np.linalg.norm(
+            planner.cell.tcp_pose(q, "left")[:3, 3] - planner.cell.tcp_pose(q, "right")[:3, 3]
+        )
+    )
+    distances = spread_distances(apart, side_m=0.21)
+    trajectory, distance = plan_spread(planner, "right", q, distances, "spread")
+    assert distances[0] < distance <= apart
+    assert [segment.label for segment in trajectory.segments] == ["spread"]  # not via home
