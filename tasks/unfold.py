@@ -58,6 +58,9 @@ class Strategy(Enum):
 
 
 TICK_S = 0.02
+TRIED_WITHIN_M = 0.05
+"""A candidate this close to a point already grasped and let go, relative to the holder,
+is that point again: released, the towel falls back into much the same hang."""
 COMPUTE_TIMEOUT_S = 60.0
 EXIT_UNFOLDED, EXIT_NOT_UNFOLDED, EXIT_FAULT = 0, 1, 3
 
@@ -120,6 +123,9 @@ class UnfoldTask:
         self._watch = TautWatch(self._tare, 0.0)
         self._side_m = 0.0
         """The side length the spread and its stretch are planned from."""
+        self._tried: list[FloatArray] = []
+        """Where the free gripper grasped and let go in the unfolding phase, as offsets
+        from the holder's TCP: the next steps try other points first."""
 
     # --- the loop ------------------------------------------------------------------
 
@@ -345,6 +351,7 @@ class UnfoldTask:
                     self._candidates = self._corner_candidates(perceived.corners, frame)
                 else:
                     self._candidates = self._unfold_candidates(step.inference, frame)
+                self._candidates = self._untried_first(self._candidates)
         except PerceptionError as error:
             step.outcome = str(error)
             return self._capture_failed(str(error))
@@ -770,7 +777,22 @@ class UnfoldTask:
         self._start_release()
         return State.RELEASE, f"{step.outcome}; release and regrasp"
 
+    def _untried_first(self, candidates: list[Candidate]) -> list[Candidate]:
+        """Points grasped before, that the towel fell back to, after the others: kept,
+        since they may be all there is, but not tried first again and again."""
+        holder = self.model.tcp_pose(self._q_cell(), self.holder)[:3, 3]
+
+        def tried(candidate: Candidate) -> bool:
+            offset = candidate.point_in_base - holder
+            return any(np.linalg.norm(offset - t) <= TRIED_WITHIN_M for t in self._tried)
+
+        return sorted(candidates, key=tried)
+
     def _start_release(self) -> None:
+        chosen = self._chosen
+        if self.phase == "unfold" and chosen is not None and not chosen.handover:
+            holder = self.model.tcp_pose(self._q_cell(), self.holder)[:3, 3]
+            self._tried.append(chosen.point_in_base - holder)
         self._grip(self.free, close=False)
 
     def _release(self) -> tuple[State, str] | None:

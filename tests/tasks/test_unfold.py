@@ -12,9 +12,9 @@ from unfold_towel.configs.cell import CellConfig, FaultConfig, SimConfig, TaskCo
 from unfold_towel.frame import DepthFrame
 from unfold_towel.robots.sim.backend import Judgement, SimWorld, sim_cell
 from unfold_towel.tasks.observe import TaskObserver
-from unfold_towel.tasks.records import Outcome
+from unfold_towel.tasks.records import Outcome, StepRecord
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
-from unfold_towel.tasks.unfold import EXIT_FAULT, UnfoldTask
+from unfold_towel.tasks.unfold import EXIT_FAULT, TRIED_WITHIN_M, UnfoldTask
 
 
 def run_scenario(
@@ -201,6 +201,41 @@ def test_a_missed_grasp_tries_the_next_candidate(config: CellConfig, planner: Gr
     assert path[missed] == ("check", "release")
     assert ("return", "plan") in path[missed:]  # the next candidate, from the same frame
     assert path.count(("plan", "reach")) >= 2
+
+
+class _GraspsFromHolder(TaskObserver):
+    """Each planned grasp point, as an offset from the holder's TCP."""
+
+    def __init__(self) -> None:
+        self.world: SimWorld | None = None
+        self.offsets: list[np.ndarray] = []
+
+    def planned(self, step: StepRecord) -> None:
+        assert self.world is not None
+        assert step.plan is not None
+        holder = self.world.cell.tcp_pose(self.world.q, "left")[:3, 3]
+        self.offsets.append(step.plan.waypoint("grasp").pose.position_in_base - holder)
+
+
+def test_a_point_grasped_and_let_go_is_not_grasped_again_first(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """Released, the towel falls back into much the same hang, and the same corner in
+    view comes first again: in seed 10 the third grasp took the second's point again."""
+    grasps = _GraspsFromHolder()
+    outcome, _ = run_scenario(
+        config,
+        planner,
+        seed=10,
+        max_regrasps=2,
+        observers=[grasps],
+        on_world=lambda world: setattr(grasps, "world", world),
+    )
+    assert len(grasps.offsets) == 3, _path(outcome)
+    for later in range(1, len(grasps.offsets)):
+        for earlier in range(later):
+            apart = np.linalg.norm(grasps.offsets[later] - grasps.offsets[earlier])
+            assert apart > TRIED_WITHIN_M, (earlier, later, apart)
 
 
 def test_a_towel_slipping_from_the_holder_aborts_safely(
