@@ -88,8 +88,8 @@ def test_grippers_too_close_for_the_short_spread_go_straight_to_where_they_are(
 ) -> None:
     """A flap folded behind shortened the hang, so the side estimate (0.21 m) is short of
     the cloth that already spans the grippers (0.29 m): side by side that close the free
-    gripper has no straight way, and the move through home swung the arm past the towel
-    (in development episodes it collided too, and the grasp was let go)."""
+    gripper has no straight way, and the old distances went through home (on development
+    seed 2019 that way collided too, and the grasp was let go)."""
     point = np.array([0.394, -0.139, 1.097])  # below and beside the holder, reached from above
     grasp = planner.plan("right", GraspPose(point, np.array([0.0, 0.0, -1.0])), q_hold)
     reach = grasp.trajectory
