@@ -148,8 +148,8 @@ def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
             model.tcp_pose(world.q, free)[:3, 3] - model.tcp_pose(world.q, holder)[:3, 3]
         )
     )
+    distances = spread_distances(apart, believed_side)
     try:
-        distances = spread_distances(apart, believed_side)
         spread, _ = plan_spread(planner, free, world.q, distances, "spread")
     except PlanningError as error:
         return done("cannot spread", str(error))

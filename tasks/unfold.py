@@ -780,7 +780,7 @@ class UnfoldTask:
     def _untried_first(self, candidates: list[Candidate]) -> list[Candidate]:
         """Points grasped before, that the towel fell back to, after the others: kept,
         since they may be all there is, but not tried first again and again."""
-        holder = self.model.tcp_pose(self._q_cell(), self.holder)[:3, 3]
+        holder = self._holder_xyz()
 
         def tried(candidate: Candidate) -> bool:
             offset = candidate.point_in_base - holder
@@ -788,11 +788,13 @@ class UnfoldTask:
 
         return sorted(candidates, key=tried)
 
+    def _holder_xyz(self) -> FloatArray:
+        return self.model.tcp_pose(self._q_cell(), self.holder)[:3, 3]
+
     def _start_release(self) -> None:
         chosen = self._chosen
         if self.phase == "unfold" and chosen is not None and not chosen.handover:
-            holder = self.model.tcp_pose(self._q_cell(), self.holder)[:3, 3]
-            self._tried.append(chosen.point_in_base - holder)
+            self._tried.append(chosen.point_in_base - self._holder_xyz())
         self._grip(self.free, close=False)
 
     def _release(self) -> tuple[State, str] | None:

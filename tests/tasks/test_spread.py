@@ -92,8 +92,7 @@ def test_grippers_too_close_for_the_short_spread_go_straight_to_where_they_are(
     seed 2019 that way collided too, and the grasp was let go)."""
     point = np.array([0.394, -0.139, 1.097])  # below and beside the holder, reached from above
     grasp = planner.plan("right", GraspPose(point, np.array([0.0, 0.0, -1.0])), q_hold)
-    reach = grasp.trajectory
-    q = planner.cell.with_arm(q_hold, "right", reach.at_time(reach.duration_s)[0])
+    q = planner.cell.with_arm(q_hold, "right", grasp.trajectory.goal)
     apart = float(
         np.linalg.norm(
             planner.cell.tcp_pose(q, "left")[:3, 3] - planner.cell.tcp_pose(q, "right")[:3, 3]

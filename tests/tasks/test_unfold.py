@@ -213,7 +213,7 @@ class _GraspsFromHolder(TaskObserver):
     def planned(self, step: StepRecord) -> None:
         assert self.world is not None
         assert step.plan is not None
-        holder = self.world.cell.tcp_pose(self.world.q, "left")[:3, 3]
+        holder = self.world.cell.tcp_pose(self.world.q, self.world.config.hold.arm)[:3, 3]
         self.offsets.append(step.plan.waypoint("grasp").pose.position_in_base - holder)
 
 
