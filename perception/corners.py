@@ -9,6 +9,17 @@ on the near side of that step. This module lists such vertices and orders them
 by what a towel corner looks like: a right angle of cloth, close above the
 lowest point (the opposite corner), from which the lower sides run up to the
 two corners next to the held one.
+
+On settled physics frames (development seeds 200-339, a scratch study; the
+benchmark's ``corner_in_view`` is the command that scores the order) two more
+readings of the depth told corners from the rest. A square vertex with cloth
+farther away beyond it, a tip lying over another layer, was a neighbouring
+corner in 26 of 32 cases, against 32 of 135 for square vertices on the
+silhouette: a towel's outline bends at folds as sharply as at corners, but a
+fold's vertex seldom lies over cloth. And a towel hung from a corner holds its
+neighbours at a side's length from the grasp point, about 1/sqrt(2) of the
+way to the opposite corner (the lowest point), where folds near the bottom lie
+nearly as far as the lowest point itself.
 """
 
 from __future__ import annotations
@@ -40,6 +51,9 @@ BORDER_PX = 8
 """Points this near the image border may belong to cloth cut off by it."""
 OUTSIDE_PX = 6
 INSIDE_PX = 3
+SIDE_OVER_DIAGONAL = 1.0 / np.sqrt(2.0)
+"""A square towel's side over its diagonal: where its neighbouring corners hang, as a
+fraction of the distance from the grasp point to the opposite corner."""
 
 
 @dataclass(frozen=True)
@@ -50,15 +64,28 @@ class CornerCandidate:
     """The patch's inner angle at the vertex, in the image."""
     from_lowest_m: float
     """Distance in the image from the lowest towel point, at the towel's median depth."""
+    over_cloth: bool
+    """Beyond the vertex lies cloth farther away, not background: a tip over a layer."""
+    reach: float
+    """Distance from the grasp point over the lowest point's, in 3D."""
 
     @property
     def square(self) -> bool:
         return abs(self.angle_deg - RIGHT_ANGLE_DEG) <= RIGHT_ANGLE_TOLERANCE_DEG
 
+    def rank(self) -> tuple[bool, bool, float]:
+        """Square tips over cloth first, then other square vertices, each group by how
+        near a side's length from the grasp point it lies."""
+        return (
+            not (self.square and self.over_cloth),
+            not self.square,
+            abs(self.reach - SIDE_OVER_DIAGONAL),
+        )
+
 
 def corner_candidates(frame: DepthFrame, segmentation: Segmentation) -> list[CornerCandidate]:
-    """Convex, occluding vertices of the towel's smooth patches, most corner-like first:
-    square ones before the rest, each group nearest the lowest point first."""
+    """Convex, occluding vertices of the towel's smooth patches, most corner-like first
+    (``CornerCandidate.rank``)."""
     mask = segmentation.mask
     depth = frame.depth_m.astype(np.float64)
     seen = mask & (depth > 0)
@@ -67,27 +94,35 @@ def corner_candidates(frame: DepthFrame, segmentation: Segmentation) -> list[Cor
     px_per_m = frame.intrinsics.fx_in_pixels / float(np.median(depth[seen]))
     grasp = np.asarray(segmentation.grasp_pixel, dtype=np.float64)
     lowest = _lowest_pixel(seen, segmentation.down_in_image)
+    lowest_point = _point_at(frame, lowest, seen)
+    held = np.asarray(segmentation.grasp_point_camera_m, dtype=np.float64)
+    hang = None if lowest_point is None else float(np.linalg.norm(lowest_point - held))
     found: list[CornerCandidate] = []
     for patch in _patches(depth, seen, px_per_m):
         for pixel, angle in _convex_vertices(patch, px_per_m):
             if (
                 np.linalg.norm(pixel - grasp) < GRIPPER_CLEARANCE_M * px_per_m
                 or np.linalg.norm(pixel - lowest) < OPPOSITE_CLEARANCE_M * px_per_m
-                or not _occluding(pixel, angle[1], depth, seen)
             ):
+                continue
+            beyond = _beyond(pixel, angle[1], depth, seen)
+            if beyond is None:
                 continue
             point = _point_at(frame, pixel, patch)
             if point is None:
                 continue
+            reach = float(np.linalg.norm(point - held)) / hang if hang else SIDE_OVER_DIAGONAL
             found.append(
                 CornerCandidate(
                     pixel=(float(pixel[0]), float(pixel[1])),
                     point_camera_m=(float(point[0]), float(point[1]), float(point[2])),
                     angle_deg=float(angle[0]),
                     from_lowest_m=float(np.linalg.norm(pixel - lowest) / px_per_m),
+                    over_cloth=beyond == "cloth",
+                    reach=reach,
                 )
             )
-    found.sort(key=lambda c: (not c.square, c.from_lowest_m))
+    found.sort(key=CornerCandidate.rank)
     return found
 
 
@@ -143,19 +178,22 @@ def _convex_vertices(
     return out
 
 
-def _occluding(pixel: FloatArray, outward: FloatArray, depth: np.ndarray, seen: BoolImage) -> bool:
-    """Beyond the vertex lies background or cloth farther away: the patch ends there, it is
-    not cut off by a nearer layer lying over it."""
+def _beyond(
+    pixel: FloatArray, outward: FloatArray, depth: np.ndarray, seen: BoolImage
+) -> str | None:
+    """What lies beyond the vertex where the patch ends there ("background" or farther
+    "cloth"); None where a nearer layer lying over it cuts the patch off, or the image
+    border is too close to tell."""
     height, width = seen.shape
     out = np.round(pixel + OUTSIDE_PX * outward).astype(int)
     inside = np.round(pixel - INSIDE_PX * outward).astype(int)
     for u, v in (out, inside):
         if not (BORDER_PX <= u < width - BORDER_PX and BORDER_PX <= v < height - BORDER_PX):
-            return False
+            return None
     if not seen[out[1], out[0]]:
-        return True
+        return "background"
     near = depth[inside[1], inside[0]]
-    return bool(near > 0 and depth[out[1], out[0]] > near + 0.7 * STEP_M)
+    return "cloth" if near > 0 and depth[out[1], out[0]] > near + 0.7 * STEP_M else None
 
 
 def _point_at(frame: DepthFrame, pixel: FloatArray, patch: BoolImage) -> FloatArray | None:

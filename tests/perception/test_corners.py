@@ -71,3 +71,23 @@ def test_on_draped_cloth_the_corner_in_view_is_found_where_the_mapping_misses(
     assert corner_distance(simulated.truth, mapped.pixel) > 0.2
     assert corners
     assert corner_distance(simulated.truth, corners[0].pixel) <= 0.05
+
+
+def test_a_square_tip_over_cloth_and_one_a_side_from_the_grasp_come_first(
+    config: CellConfig,
+) -> None:
+    """Physics seeds 332 and 326 (development). On 332 a corner lies over another layer,
+    a square vertex with farther cloth beyond it; on 326 the corner hangs about 1/sqrt(2)
+    of the way to the lowest point, where a square bend of the outline near the bottom
+    lay nearer the lowest point. Ordered nearest the lowest point, the first corner in
+    view was 12 cm (332) and 15 cm (326) from both neighbouring corners."""
+    for seed, over_cloth in ((332, True), (326, False)):
+        simulated = simulated_frame(config, "physics", seed)
+        _, corners = _corners(config, simulated)
+        assert corners
+        first = corners[0]
+        assert first.square
+        assert first.over_cloth is over_cloth
+        assert corner_distance(simulated.truth, first.pixel) <= 0.05
+        nearest_lowest = min(corners, key=lambda c: (not c.square, c.from_lowest_m))
+        assert corner_distance(simulated.truth, nearest_lowest.pixel) > 0.1
