@@ -26,7 +26,11 @@ from unfold_towel.configs.cell import CellConfig
 from unfold_towel.errors import PerceptionError, TopologyError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, project_onto_polyline, values_along_polyline
-from unfold_towel.perception.corners import GRIPPER_CLEARANCE_M, corner_candidates
+from unfold_towel.perception.corners import (
+    GRIPPER_CLEARANCE_M,
+    CornerCandidate,
+    corner_candidates,
+)
 from unfold_towel.perception.detect import detect
 from unfold_towel.perception.features import EdgeKind, TowelFeatures
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M
@@ -52,6 +56,7 @@ SWAPPED = {"upper": "left", "left": "upper", "right": "lower", "lower": "right",
 COVERED_FRACTION = 0.7
 OUT_OF_VIEW_PX = 6
 BASELINES = ("lowest_point", "highest_outline", "random_outline", "widest_outline")
+CORNER_GROUPS = ("square_over_cloth", "square_over_background", "not_square")
 
 
 @dataclass(frozen=True)
@@ -86,6 +91,11 @@ class TopologyBench:
     ``any_detected_junction`` and ``any_silhouette_vertex``, how often the nearest of
     perception's silhouette junctions, of the segmented outline's convex corners, or of
     all the corners in view, is: what a picker of corners could reach at best."""
+    corner_groups: dict[str, dict[str, int]]
+    """In the frames with a grasp target, every corner in view by the group its order
+    puts it in (``CornerCandidate.rank``): how many, and how many lie within 5 cm of a
+    neighbouring corner. What the order rests on, to be read on frames it was not
+    shaped on."""
     mapping_trusted_rate: float
     """In the frames with a grasp target, how often the layers matched the segmented towel
     well enough (``TRUSTED_COVERAGE``) for the task to take the mapping's target first;
@@ -114,6 +124,7 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
     excess: list[float] = []
     widest_excess: list[float] = []
     near: dict[str, int] = {}
+    groups = {name: {"candidates": 0, "within_5cm": 0} for name in CORNER_GROUPS}
     baseline_excess: dict[str, list[float]] = {name: [] for name in BASELINES}
     coords_error: list[float] = []
     times: list[float] = []
@@ -159,6 +170,10 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
             widest_excess.append(100.0 * (wide - oracle))
             corners = corner_candidates(frame, segmentation)
             corner = corner_distance(truth, corners[0].pixel) if corners else np.inf
+            for candidate in corners:
+                group = groups[_corner_group(candidate)]
+                group["candidates"] += 1
+                group["within_5cm"] += corner_distance(truth, candidate.pixel) <= NEIGHBOUR_WITHIN_M
             mapped = layer_coverage(result.analysis, segmentation.mask) >= TRUSTED_COVERAGE
             trusted += mapped
             # The task's first pick: the mapping's target where its layers account for the
@@ -194,6 +209,7 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
         widest_detected_excess_cm_median=_quantile(widest_excess, 0.5),
         widest_detected_excess_cm_p90=_quantile(widest_excess, 0.9),
         within_5cm_rate={name: _ratio(n, len(excess)) for name, n in near.items()},
+        corner_groups=groups,
         mapping_trusted_rate=_ratio(trusted, len(excess)),
         regrasp_proposed=regrasps,
         towel_coords_error_cm_median=_quantile(coords_error, 0.5),
@@ -211,6 +227,12 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
             for name, values in baseline_excess.items()
         },
     )
+
+
+def _corner_group(candidate: CornerCandidate) -> str:
+    if not candidate.square:
+        return "not_square"
+    return "square_over_cloth" if candidate.over_cloth else "square_over_background"
 
 
 def configuration_correct(analysis: Analysis, truth: FrameTruth) -> bool:

@@ -110,6 +110,12 @@ def test_bench_topology_beats_its_baselines(config: CellConfig) -> None:
     assert bench.baselines["widest_outline"]["grasp_excess_cm_median"] == 0.0
     assert bench.widest_detected_excess_cm_median < 2.0
     assert set(bench.within_5cm_rate) >= {"oracle", "topology", "widest_detected"}
+    # Every corner in view counted once, in one group; on a clean layered hang most of
+    # the square ones are corners.
+    groups = bench.corner_groups
+    assert sum(g["candidates"] for g in groups.values()) >= bench.grasp_frames
+    square = [groups[name] for name in ("square_over_cloth", "square_over_background")]
+    assert sum(g["within_5cm"] for g in square) >= 0.5 * sum(g["candidates"] for g in square)
 
 
 def test_infer_towel_out_of_view_fails_and_writes_nothing(
