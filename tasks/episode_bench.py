@@ -38,6 +38,10 @@ class Episode:
     """Ground truth at the end: two neighbouring corners held and spread, open or not."""
     believed: bool
     """The robot ended in DONE."""
+    style: str
+    """How the scenario's towel hung at the start (ground truth, for reading the figures)."""
+    corners_held: dict[str, str | None]
+    """Ground truth at the end: per arm, the corner its gripper pinches within 5 cm."""
     regrasps: int
     episode_s: float
     """Simulated cell time from the first capture to the end."""
@@ -73,6 +77,8 @@ def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
         unfolded=judgement.unfolded,
         neighbours_held=judgement.neighbours_held,
         believed=outcome.state is State.DONE,
+        style=world.hanging.style.value,
+        corners_held=judgement.corners_held,
         regrasps=outcome.regrasps,
         episode_s=outcome.duration_s,
         wall_s=time.perf_counter() - started,
@@ -90,7 +96,9 @@ def _run(job: _Job) -> Episode:
         return run_episode(*job)
     except Exception as error:  # reported per episode, with its message
         _, seed, strategy = job
-        return Episode(seed, strategy.value, "error", False, False, False, 0, 0.0, 0.0, repr(error))
+        return Episode(
+            seed, strategy.value, "error", False, False, False, "", {}, 0, 0.0, 0.0, repr(error)
+        )
 
 
 def summarise(episodes: list[Episode]) -> dict[str, Any]:
@@ -103,6 +111,16 @@ def summarise(episodes: list[Episode]) -> dict[str, Any]:
         "false_unfolded": sum(e.believed and not e.unfolded for e in episodes),
         "results": dict(Counter(e.result for e in episodes)),
         "median_wall_s": round(statistics.median(e.wall_s for e in episodes), 1),
+        "by_style": {
+            style: {
+                "episodes": sum(e.style == style for e in episodes),
+                "unfolded": sum(e.unfolded for e in episodes if e.style == style),
+                "false_unfolded": sum(
+                    e.believed and not e.unfolded for e in episodes if e.style == style
+                ),
+            }
+            for style in sorted({e.style for e in episodes})
+        },
     }
 
 
@@ -130,10 +148,12 @@ def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) 
         "per_seed": [
             {
                 "seed": a.seed,
+                "style": a.style,
                 "ours": a.result,
                 "unfolded": a.unfolded,
                 "regrasps": a.regrasps,
                 "reason": a.reason,
+                "corners_held": a.corners_held,
                 "baseline": b.result,
                 "baseline_unfolded": b.unfolded,
                 "baseline_reason": b.reason,

@@ -19,5 +19,10 @@ def test_bench_runs_both_strategies_on_the_same_seeds(config: CellConfig) -> Non
         assert summary["mean_regrasps"] <= 1
         assert summary["median_episode_s"] > 0.0
         assert "error" not in summary["results"]
+        # The configured style, every episode counted under it.
+        assert summary["by_style"]["clean"]["episodes"] == 2
     assert [row["seed"] for row in result["per_seed"]] == [7, 8]
+    for row in result["per_seed"]:
+        assert row["style"] == "clean"
+        assert set(row["corners_held"]) == set(config.arms)
     assert result["max_regrasps"] == 1
