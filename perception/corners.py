@@ -6,20 +6,15 @@ simulated physics frames) the edges and junctions that mapping needs are lost
 far more often than the corners themselves: a corner still shows as a convex
 vertex of a patch of surface bounded by the silhouette or by a step in depth,
 on the near side of that step. This module lists such vertices and orders them
-by what a towel corner looks like: a right angle of cloth, close above the
-lowest point (the opposite corner), from which the lower sides run up to the
-two corners next to the held one.
-
-On settled physics frames (development seeds 200-339, a scratch study; the
-benchmark's ``corner_in_view`` is the command that scores the order) two more
-readings of the depth told corners from the rest. A square vertex with cloth
-farther away beyond it, a tip lying over another layer, was a neighbouring
-corner in 26 of 32 cases, against 32 of 135 for square vertices on the
-silhouette: a towel's outline bends at folds as sharply as at corners, but a
-fold's vertex seldom lies over cloth. And a towel hung from a corner holds its
-neighbours at a side's length from the grasp point, about 1/sqrt(2) of the
-way to the opposite corner (the lowest point), where folds near the bottom lie
-nearly as far as the lowest point itself.
+by what a towel corner looks like. A towel's outline bends at folds as sharply
+as at its corners, but a fold's vertex seldom lies over another layer: a
+square vertex with farther cloth just beyond it, a tip over a layer, is the
+likeliest corner. And a towel hung from a corner holds its neighbours a side's
+length from the grasp point, about 1/sqrt(2) of the way to the opposite
+corner (the lowest point), while folds near the bottom lie almost as far as
+the lowest point itself. Both readings were found on development physics
+seeds 200-339; ``bench topology`` counts each group's corners
+(``corner_groups``) and scores the first (``corner_in_view``).
 """
 
 from __future__ import annotations
