@@ -49,6 +49,7 @@ INSIDE_PX = 3
 SIDE_OVER_DIAGONAL = 1.0 / np.sqrt(2.0)
 """A square towel's side over its diagonal: where its neighbouring corners hang, as a
 fraction of the distance from the grasp point to the opposite corner."""
+GROUPS = ("square_over_cloth", "square_over_background", "not_square")
 
 
 @dataclass(frozen=True)
@@ -68,14 +69,16 @@ class CornerCandidate:
     def square(self) -> bool:
         return abs(self.angle_deg - RIGHT_ANGLE_DEG) <= RIGHT_ANGLE_TOLERANCE_DEG
 
-    def rank(self) -> tuple[bool, bool, float]:
-        """Square tips over cloth first, then other square vertices, each group by how
-        near a side's length from the grasp point it lies."""
-        return (
-            not (self.square and self.over_cloth),
-            not self.square,
-            abs(self.reach - SIDE_OVER_DIAGONAL),
-        )
+    @property
+    def group(self) -> str:
+        """One of GROUPS, the likeliest corners first."""
+        if not self.square:
+            return "not_square"
+        return "square_over_cloth" if self.over_cloth else "square_over_background"
+
+    def rank(self) -> tuple[int, float]:
+        """By group, then by how near a side's length from the grasp point it lies."""
+        return GROUPS.index(self.group), abs(self.reach - SIDE_OVER_DIAGONAL)
 
 
 def corner_candidates(frame: DepthFrame, segmentation: Segmentation) -> list[CornerCandidate]:

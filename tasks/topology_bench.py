@@ -28,7 +28,7 @@ from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, project_onto_polyline, values_along_polyline
 from unfold_towel.perception.corners import (
     GRIPPER_CLEARANCE_M,
-    CornerCandidate,
+    GROUPS,
     corner_candidates,
 )
 from unfold_towel.perception.detect import detect
@@ -56,7 +56,6 @@ SWAPPED = {"upper": "left", "left": "upper", "right": "lower", "lower": "right",
 COVERED_FRACTION = 0.7
 OUT_OF_VIEW_PX = 6
 BASELINES = ("lowest_point", "highest_outline", "random_outline", "widest_outline")
-CORNER_GROUPS = ("square_over_cloth", "square_over_background", "not_square")
 
 
 @dataclass(frozen=True)
@@ -124,7 +123,7 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
     excess: list[float] = []
     widest_excess: list[float] = []
     near: dict[str, int] = {}
-    groups = {name: {"candidates": 0, "within_5cm": 0} for name in CORNER_GROUPS}
+    groups = {name: {"candidates": 0, "within_5cm": 0} for name in GROUPS}
     baseline_excess: dict[str, list[float]] = {name: [] for name in BASELINES}
     coords_error: list[float] = []
     times: list[float] = []
@@ -171,7 +170,7 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
             corners = corner_candidates(frame, segmentation)
             corner = corner_distance(truth, corners[0].pixel) if corners else np.inf
             for candidate in corners:
-                group = groups[_corner_group(candidate)]
+                group = groups[candidate.group]
                 group["candidates"] += 1
                 group["within_5cm"] += corner_distance(truth, candidate.pixel) <= NEIGHBOUR_WITHIN_M
             mapped = layer_coverage(result.analysis, segmentation.mask) >= TRUSTED_COVERAGE
@@ -227,12 +226,6 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
             for name, values in baseline_excess.items()
         },
     )
-
-
-def _corner_group(candidate: CornerCandidate) -> str:
-    if not candidate.square:
-        return "not_square"
-    return "square_over_cloth" if candidate.over_cloth else "square_over_background"
 
 
 def configuration_correct(analysis: Analysis, truth: FrameTruth) -> bool:
