@@ -92,7 +92,7 @@ class TopologyBench:
     all the corners in view, is: what a picker of corners could reach at best."""
     corner_groups: dict[str, dict[str, int]]
     """In the frames with a grasp target, every corner in view by the group its order
-    puts it in (``CornerCandidate.rank``): how many, and how many lie within 5 cm of a
+    puts it in (``CornerCandidate.group``): how many, and how many lie within 5 cm of a
     neighbouring corner. What the order rests on, to be read on frames it was not
     shaped on."""
     mapping_trusted_rate: float
