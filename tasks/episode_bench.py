@@ -97,7 +97,18 @@ def _run(job: _Job) -> Episode:
     except Exception as error:  # reported per episode, with its message
         _, seed, strategy = job
         return Episode(
-            seed, strategy.value, "error", False, False, False, "", {}, 0, 0.0, 0.0, repr(error)
+            seed=seed,
+            strategy=strategy.value,
+            result="error",
+            unfolded=False,
+            neighbours_held=False,
+            believed=False,
+            style="",
+            corners_held={},
+            regrasps=0,
+            episode_s=0.0,
+            wall_s=0.0,
+            reason=repr(error),
         )
 
 

@@ -168,11 +168,12 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
             excess.append(100.0 * (ours - oracle))
             widest_excess.append(100.0 * (wide - oracle))
             corners = corner_candidates(frame, segmentation)
-            corner = corner_distance(truth, corners[0].pixel) if corners else np.inf
-            for candidate in corners:
+            corner_distances = [corner_distance(truth, c.pixel) for c in corners]
+            corner = corner_distances[0] if corners else np.inf
+            for candidate, distance in zip(corners, corner_distances, strict=True):
                 group = groups[candidate.group]
                 group["candidates"] += 1
-                group["within_5cm"] += corner_distance(truth, candidate.pixel) <= NEIGHBOUR_WITHIN_M
+                group["within_5cm"] += distance <= NEIGHBOUR_WITHIN_M
             mapped = layer_coverage(result.analysis, segmentation.mask) >= TRUSTED_COVERAGE
             trusted += mapped
             # The task's first pick: the mapping's target where its layers account for the
@@ -190,9 +191,9 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
             for name, pixels in (
                 ("any_detected_junction", _junction_pixels(detected, point)),
                 ("any_silhouette_vertex", _silhouette_vertices(frame, segmentation.mask, pixel)),
-                ("any_corner_in_view", [c.pixel for c in corners]),
             ):
                 picks[name] = min((corner_distance(truth, p) for p in pixels), default=np.inf)
+            picks["any_corner_in_view"] = min(corner_distances, default=np.inf)
             for name, distance in picks.items():
                 near[name] = near.get(name, 0) + (distance <= NEIGHBOUR_WITHIN_M)
     return TopologyBench(
