@@ -26,11 +26,15 @@ from unfold_towel.perception.params import PerceptionParams
 RAY_STEP_DEG = 1.0
 SAMPLE_PX = 2.0
 MAX_REACH_PX = 320.0
-ANCHOR_Z = 9.0
-"""Sigmas a ray's step must reach: about 10^5 rays and lengths are tried per anchor."""
+ANCHOR_Z = 8.0
+"""Sigmas a ray's step must reach: about 10^5 rays and lengths are tried per anchor, but
+they are correlated (neighbouring rays and lengths share most samples), and every ray
+kept must then lie along its ridge pixels (MIN_SUPPORT) and pass the segment's own test."""
 SAME_ANCHOR_PX = 8.0
-"""Anchors closer than this are one; a ray from the start of a known edge along it is that
-edge again."""
+"""A ray from this close to the start of a known edge, along it, is that edge again."""
+DISTINCT_ANCHOR_PX = 2.0
+"""Anchors closer than this are one. Two ends a few pixels apart are both tried: rays are
+a degree apart, and a short border seen from 3 px beside its end loses its step."""
 REFINE_BAND_PX = 3.0
 REFIT_WIDTH_PX = 1.5
 MIN_REFINE_POINTS = 6
@@ -145,10 +149,33 @@ def bridges(
                     continue  # along the edge itself
                 if any(_joins(s, tip, corner) for s in segments + found if s is not segment):
                     continue
-                bridge = _verified(evidence, tip, corner, params, _support(evidence, tip, corner))
-                if bridge is not None and bridge.support >= MIN_SUPPORT:
+                bridge = _bridge(evidence, tip, corner, params)
+                if bridge is not None:
                     found.append(bridge)
     return found
+
+
+def _bridge(
+    evidence: Evidence, tip: FloatArray, corner: FloatArray, params: PerceptionParams
+) -> Segment | None:
+    """The border from tip to corner, refitted to its ridge pixels when they follow it
+    better: a tip and a corner each lie a few pixels off where the border really ends."""
+    start, end, support = tip, corner, _support(evidence, tip, corner)
+    refined = _refine(evidence, tip, corner)
+    if refined is not None:
+        # The ridge pixels stop short of a corner on the silhouette, where steps are not
+        # looked for: the refitted line is carried on to the corner when it passes by it.
+        r_start, r_end, _ = refined
+        d = (r_end - r_start) / max(float(np.linalg.norm(r_end - r_start)), 1e-9)
+        offset = corner - r_start
+        if abs(float(offset @ np.array([-d[1], d[0]]))) <= KEEP_ANCHOR_PX:
+            r_end = r_start + d * float(offset @ d)
+            r_support = _support(evidence, r_start, r_end)
+            if r_support > support:
+                start, end, support = r_start, r_end, r_support
+    if support < MIN_SUPPORT:
+        return None
+    return _verified(evidence, start, end, params, support)
 
 
 def _joins(s: Segment, a: FloatArray, b: FloatArray) -> bool:
@@ -335,6 +362,6 @@ def silhouette_corners(segments: list[Segment]) -> list[FloatArray]:
 def _distinct(points: FloatArray) -> list[FloatArray]:
     kept: list[FloatArray] = []
     for p in points:
-        if all(np.linalg.norm(p - q) > SAME_ANCHOR_PX for q in kept):
+        if all(np.linalg.norm(p - q) > DISTINCT_ANCHOR_PX for q in kept):
             kept.append(p)
     return kept

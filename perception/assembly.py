@@ -21,6 +21,9 @@ from unfold_towel.perception.params import PerceptionParams
 TWIN_DISTANCE_PX = 8.0
 """A shorter segment this close to a longer parallel one is its echo, not an edge: the
 step filter answers a strong step with a weak one of opposite sign about 5 px beside it."""
+TWIN_DEG = 10.0
+"""An echo runs parallel to its edge; a flap's short border leaving a side at 15 degrees
+from the corner they share is no echo, though its far end lies as close."""
 SNAP_REACH_PX = 14.0
 """An end is carried this far along its edge to meet the edge it runs into."""
 PARALLEL_DEG = 20.0
@@ -175,7 +178,7 @@ def _drop_twins(chains: list[Chain]) -> list[Chain]:
         c = chains[i]
         echo = False
         for big in kept:
-            if _angle_deg(c.direction, big.direction) > PARALLEL_DEG:
+            if _angle_deg(c.direction, big.direction) > TWIN_DEG:
                 continue
             far = max(point_segment_distance(p, big.upper, big.lower) for p in (c.upper, c.lower))
             if far <= TWIN_DISTANCE_PX:

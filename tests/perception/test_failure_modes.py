@@ -53,6 +53,26 @@ def test_missing_edge_a_flap_4_mm_in_front_is_found(
     assert score.all_correct
 
 
+@pytest.mark.parametrize(
+    ("seed", "how"),
+    [
+        (2118, "bridged from the silhouette's corner, refitted to its ridge pixels"),
+        (2010, "a ray from a tip 3 px from another tip, both tried"),
+        (2099, "leaving a side at 15 degrees from their common corner: no echo"),
+        (403, "a ray whose step stands 8 sigmas above the noise"),
+    ],
+)
+def test_missing_edge_a_flaps_short_border_is_found(
+    config: CellConfig, detect: Detect, seed: int, how: str
+) -> None:
+    """Borders of 20 to 40 px, where a flap's tip meets the outline, were the commonest
+    edges missed on layered frames; each seed was missed for one of these reasons."""
+    simulated = layered_frame(config, seed)
+    score = score_frame(detect(simulated.frame), simulated.truth, 0.0)
+    assert score.found_edges == score.true_edges, how
+    assert score.correct_edges == score.detected_edges, how
+
+
 @pytest.mark.parametrize(("seed", "which"), [(0, "silhouette"), (14, "inner")])
 def test_split_edge_a_hole_across_an_edge_makes_no_junction(
     config: CellConfig, detect: Detect, seed: int, which: str
