@@ -7,6 +7,8 @@ benchmark and the tests use this module; the pipeline never does.
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from unfold_towel.geometry import FloatArray, point_polyline_distance
 from unfold_towel.perception.assembly import classify
@@ -22,6 +24,8 @@ JUNCTION_PX = 4.0
 ON_SIDE_M = 0.01
 """A true edge lies on a side of the towel when both its ends are this close to it."""
 THIN_FOLD_M = 0.025
+SILHOUETTE_PROBE_PX = 3.0
+"""An edge is on the silhouette when, this far to one side of most of it, there is no towel."""
 
 
 def truth_features(
@@ -45,7 +49,7 @@ def truth_features(
                 points_camera_m=points,
                 edge_class=classify(pixels[-1] - pixels[0], DOWN, CLASS_TOLERANCE_DEG),
                 kind=EdgeKind.FOLD if true.kind == "fold" else EdgeKind.OUTLINE,
-                silhouette=False,
+                silhouette=_on_silhouette(pixels, truth.towel_mask),
                 confidence=1.0,
                 reaches_grasp=bool(np.linalg.norm(pixels[0] - grasp) <= GRASP_ZONE_PX),
             )
@@ -78,6 +82,24 @@ def truth_features(
         image_size=size,
         towel_pixels=int(truth.towel_mask.sum()),
     )
+
+
+def _on_silhouette(pixels: FloatArray, mask: np.ndarray) -> bool:
+    h, w = mask.shape
+    beside = []
+    for a, b in itertools.pairwise(pixels):
+        length = float(np.linalg.norm(b - a))
+        if length < 1e-9:
+            continue
+        normal = np.array([a[1] - b[1], b[0] - a[0]]) / length
+        for t in np.arange(0.5, length, 2.0) / length:
+            p = a + t * (b - a)
+            sides = []
+            for sign in (1.0, -1.0):
+                u, v = np.round(p + sign * SILHOUETTE_PROBE_PX * normal).astype(int)
+                sides.append(0 <= u < w and 0 <= v < h and bool(mask[v, u]))
+            beside.append(not all(sides))
+    return bool(beside) and float(np.mean(beside)) >= 0.5
 
 
 def canonical_towel(truth: FrameTruth) -> tuple[FloatArray, tuple[float, float]]:
