@@ -71,6 +71,10 @@ SIZE_SCALE = 0.03
 """Difference of the sides, as a fraction of the diagonal, casting a full vote."""
 SIDE_TOLERANCE = 0.05
 """An edge lies on a side when both its ends are this fraction of the diagonal from it."""
+BORDER_FACTOR = 2.0
+"""... this many times that for a border perception saw inside the silhouette, with a step
+and no sign of a fold: a flap's free edge, so a side, unless the geometry is far off (a
+flap placed by folding it back lands a few centimetres from where it lay)."""
 SURE_FRACTION = 0.4
 """... and this fraction of that when perception took the edge for a fold."""
 COVERS = 0.9
@@ -137,6 +141,7 @@ class _Problem:
     diagonal: int
     order: tuple[int, ...]
     fold_edges: frozenset[int]
+    border_edges: frozenset[int]
     diagonal_m: float
     corner_at_lowest: bool
     """Two outline edges meet square at the lowest point: it is the opposite corner, and
@@ -189,6 +194,11 @@ def enumerate_configurations(
         order=order,
         fold_edges=frozenset(
             i for i, edge in enumerate(features.edges) if edge.kind is EdgeKind.FOLD
+        ),
+        border_edges=frozenset(
+            i
+            for i, edge in enumerate(features.edges)
+            if edge.kind is EdgeKind.OUTLINE and not edge.silhouette
         ),
         diagonal_m=float(np.linalg.norm(plane[lowest] - plane[graph.grasp])),
         corner_at_lowest=_square_outline_corner(graph, layers[diagonal], features),
@@ -630,8 +640,10 @@ def _link_labels(
                 max(abs(y0 - height), abs(y1 - height)),
             )
             nearest = min(range(len(SIDES)), key=distances.__getitem__)
-            fold = problem.graph.links[link_index].edge in problem.fold_edges
-            near = distances[nearest] <= (sure if fold else tolerance)
+            edge = problem.graph.links[link_index].edge
+            fold = edge in problem.fold_edges
+            reach = BORDER_FACTOR * tolerance if edge in problem.border_edges else tolerance
+            near = distances[nearest] <= (sure if fold else reach)
             labels[link_index] = SIDES[nearest] if near else FOLD
     return tuple(labels)
 

@@ -3,7 +3,14 @@ timing cases, searched as they should be."""
 
 from __future__ import annotations
 
+import numpy as np
+import pytest
+from unfold_towel.configs.cell import CellConfig
+from unfold_towel.robots.sim.layered import layered_frame
 from unfold_towel.tasks.drawn_features import fan_features, flapped_features
+from unfold_towel.tasks.hold import grasp_from_cell
+from unfold_towel.tasks.topology_bench import configuration_correct
+from unfold_towel.tasks.truth_features import truth_features
 from unfold_towel.topology.analysis import analyse
 from unfold_towel.topology.configuration import CHOICES, KEEP
 
@@ -54,3 +61,20 @@ def test_twelve_layers_open_to_choice_stop_at_the_bound_and_say_so() -> None:
             p.how for i, p in enumerate(configuration.placements) if i != analysis.diagonal_layer
         }
         assert hows <= set(CHOICES)
+
+
+@pytest.mark.parametrize("seed", [2264, 2681])
+def test_a_flaps_border_a_little_off_a_side_is_still_that_side(
+    config: CellConfig, seed: int
+) -> None:
+    """Layered frames with the generator's true features. A border seen inside the
+    silhouette, with a step, is a flap's free edge: a side of the towel. Folded back over
+    its folding axis, the flap's border lands 4 to 9 cm off that side here, beyond the 5%
+    of the diagonal allowed an edge on the outline; a border may lie twice as far."""
+    simulated = layered_frame(config, seed)
+    frame = simulated.frame
+    pixel, point = grasp_from_cell(config, frame.camera_in_base)
+    size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
+    gravity = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+    analysis = analyse(truth_features(simulated.truth, pixel, point, size), gravity)
+    assert configuration_correct(analysis, simulated.truth)
