@@ -10,7 +10,7 @@ the sides from which layers are closed.
 from __future__ import annotations
 
 import itertools
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import cached_property
 
 import numpy as np
@@ -24,6 +24,11 @@ SAME_NODE_PX = 3.0
 TOWARDS_GRASP_PX = 12.0
 LOOSE_ENDS_PX = 30.0
 """Loose ends whose edges, carried on, meet within this of both ends meet there."""
+BEHIND_DEG = 5.0
+BEHIND_OFF_PX = 4.0
+BEHIND_GAP_PX = 100.0
+"""Two edges ending against nearer layers' edges, facing each other across a gap of at
+most this, in line within BEHIND_DEG and BEHIND_OFF_PX: one side passing behind a flap."""
 
 
 HIDDEN = -1
@@ -52,6 +57,9 @@ class FeatureGraph:
     heights_m: FloatArray
     """(n,) height of each node above the grasp point, against gravity (so <= 0 mostly)."""
     links: tuple[Link, ...]
+    behind: dict[int, tuple[int, int]] = field(default_factory=dict)
+    """Hidden links that carry an edge on behind a nearer layer to where it reappears:
+    link index -> the two edges it joins."""
 
     @property
     def grasp(self) -> int:
@@ -125,9 +133,57 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
     for node in sorted({n for n in ends if n != grasp}):
         if sum(node in (link.upper, link.lower) for link in links) == 1:
             links.append(Link(edge=HIDDEN, upper=grasp, lower=node))
+    behind = {}
+    for a, b, e, f in _passing_behind(features, along, pixels):
+        if any({a, b} == {link.upper, link.lower} for link in links):
+            continue
+        upper, lower = (a, b) if heights[a] >= heights[b] else (b, a)
+        behind[len(links)] = (e, f)
+        links.append(Link(edge=HIDDEN, upper=upper, lower=lower))
     return FeatureGraph(
-        pixels=pixels, points_camera_m=points, heights_m=heights, links=tuple(links)
+        pixels=pixels,
+        points_camera_m=points,
+        heights_m=heights,
+        links=tuple(links),
+        behind=behind,
     )
+
+
+def _passing_behind(
+    features: TowelFeatures, along: list[list[tuple[float, int]]], pixels: FloatArray
+) -> list[tuple[int, int, int, int]]:
+    """(node, node, edge, edge): a straight side seen in two pieces, each ending against
+    an edge of a nearer layer (a T-junction, Fig. 3.b) and facing the other. The side runs
+    on behind that layer, so the layer the side bounds closes across the gap, not round
+    the nearer layer's corner."""
+    orders = [[k for _, k in sorted(stops)] for stops in along]
+    inside = [set(order[1:-1]) for order in orders]
+    stems = []
+    for e, order in enumerate(orders):
+        chord = features.edges[e].pixels[-1] - features.edges[e].pixels[0]
+        length = float(np.linalg.norm(chord))
+        if len(order) < 2 or length < 1e-9:
+            continue
+        for end, outward in ((order[0], -1.0), (order[-1], 1.0)):
+            if any(end in inside[f] for f in range(len(orders)) if f != e):
+                stems.append((e, end, outward * chord / length))
+    found = []
+    cos = np.cos(np.radians(BEHIND_DEG))
+    for i, (e, a, out_a) in enumerate(stems):
+        for f, b, out_b in stems[i + 1 :]:
+            if e == f or a == b:
+                continue
+            gap = pixels[b] - pixels[a]
+            distance = float(np.linalg.norm(gap))
+            if not SAME_NODE_PX < distance <= BEHIND_GAP_PX:
+                continue
+            ahead = gap / distance
+            if float(out_a @ ahead) < cos or float(out_b @ -ahead) < cos:
+                continue
+            off = abs(float(out_a[0] * gap[1] - out_a[1] * gap[0]))
+            if off <= BEHIND_OFF_PX:
+                found.append((a, b, e, f))
+    return found
 
 
 def _join_loose_ends(

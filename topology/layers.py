@@ -280,7 +280,14 @@ def _sides(
         if node == graph.grasp or len(links) >= MAX_SIDE_LINKS:
             continue
         before = pixels[nodes[-2] if len(nodes) > 1 else corner]
-        for link, other in graph.neighbours(node):
+        # A side that passes behind a nearer layer goes on behind it, not round it.
+        arriving = graph.links[links[-1]].edge
+        onward = [
+            (link, other)
+            for link, other in graph.neighbours(node)
+            if arriving in graph.behind.get(link, ())
+        ] or graph.neighbours(node)
+        for link, other in onward:
             if other in nodes or budget[other] <= 0:
                 continue
             if heights[other] <= heights[node] + LEVEL_M:

@@ -63,6 +63,26 @@ def test_twelve_layers_open_to_choice_stop_at_the_bound_and_say_so() -> None:
         assert hows <= set(CHOICES)
 
 
+@pytest.mark.parametrize("seed", [739, 2028])
+def test_a_side_passing_behind_a_flaps_corner_bounds_its_layer_behind_it(
+    config: CellConfig, seed: int
+) -> None:
+    """Layered frames with true features: a flap folded over the front pokes its corner
+    out past a side of the layer beneath, so that side is seen in two pieces, each ending
+    against the flap's borders. The layer beneath closes across the gap, behind the flap;
+    round the flap's corner, it used that corner up and the flap closed no layer."""
+    simulated = layered_frame(config, seed)
+    frame = simulated.frame
+    pixel, point = grasp_from_cell(config, frame.camera_in_base)
+    size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
+    gravity = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+    analysis = analyse(truth_features(simulated.truth, pixel, point, size), gravity)
+    behind = set(analysis.graph.behind)
+    assert behind & set(analysis.layers[analysis.diagonal_layer].links)
+    assert len(analysis.layers) == len(simulated.truth.layers) == 2
+    assert configuration_correct(analysis, simulated.truth)
+
+
 @pytest.mark.parametrize("seed", [2264, 2681])
 def test_a_flaps_border_a_little_off_a_side_is_still_that_side(
     config: CellConfig, seed: int
