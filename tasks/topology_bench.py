@@ -38,6 +38,7 @@ from unfold_towel.robots.sim.sources import simulated_frame
 from unfold_towel.robots.sim.truth import EdgeTruth, FrameTruth
 from unfold_towel.tasks.drawn_features import fan_features, flapped_features
 from unfold_towel.tasks.hold import grasp_from_cell
+from unfold_towel.tasks.infer import gravity_in_camera
 from unfold_towel.tasks.perception_bench import (
     EDGE_DISTANCE_PX,
     GRASP_ZONE_PX,
@@ -135,7 +136,7 @@ def run_topology_bench(cell: CellConfig, source: str, count: int, seed: int) -> 
             continue
         judged += 1
         pixel, point = grasp_from_cell(cell, frame.camera_in_base)
-        gravity = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
+        gravity = gravity_in_camera(frame)
         size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
         given = truth_features(truth, pixel, point, size)
         try:

@@ -281,12 +281,10 @@ def _sides(
             continue
         before = pixels[nodes[-2] if len(nodes) > 1 else corner]
         # A side that passes behind a nearer layer goes on behind it, not round it.
-        arriving = graph.links[links[-1]].edge
-        onward = [
-            (link, other)
-            for link, other in graph.neighbours(node)
-            if arriving in graph.behind.get(link, ())
-        ] or graph.neighbours(node)
+        onward = graph.neighbours(node)
+        if graph.behind:
+            arriving = graph.links[links[-1]].edge
+            onward = [n for n in onward if arriving in graph.behind.get(n[0], ())] or onward
         for link, other in onward:
             if other in nodes or budget[other] <= 0:
                 continue

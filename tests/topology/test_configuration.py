@@ -3,15 +3,16 @@ timing cases, searched as they should be."""
 
 from __future__ import annotations
 
-import numpy as np
 import pytest
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.layered import layered_frame
+from unfold_towel.robots.sim.truth import SimulatedFrame
 from unfold_towel.tasks.drawn_features import fan_features, flapped_features
 from unfold_towel.tasks.hold import grasp_from_cell
+from unfold_towel.tasks.infer import gravity_in_camera
 from unfold_towel.tasks.topology_bench import configuration_correct
 from unfold_towel.tasks.truth_features import truth_features
-from unfold_towel.topology.analysis import analyse
+from unfold_towel.topology.analysis import Analysis, analyse
 from unfold_towel.topology.configuration import CHOICES, KEEP
 
 from tests.topology.drawings import along, drawing, rectangle
@@ -72,11 +73,7 @@ def test_a_side_passing_behind_a_flaps_corner_bounds_its_layer_behind_it(
     against the flap's borders. The layer beneath closes across the gap, behind the flap;
     round the flap's corner, it used that corner up and the flap closed no layer."""
     simulated = layered_frame(config, seed)
-    frame = simulated.frame
-    pixel, point = grasp_from_cell(config, frame.camera_in_base)
-    size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
-    gravity = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
-    analysis = analyse(truth_features(simulated.truth, pixel, point, size), gravity)
+    analysis = _analysed_from_truth(config, simulated)
     behind = set(analysis.graph.behind)
     assert behind & set(analysis.layers[analysis.diagonal_layer].links)
     assert len(analysis.layers) == len(simulated.truth.layers) == 2
@@ -92,9 +89,14 @@ def test_a_flaps_border_a_little_off_a_side_is_still_that_side(
     its folding axis, the flap's border lands 4 to 9 cm off that side here, beyond the 5%
     of the diagonal allowed an edge on the outline; a border may lie twice as far."""
     simulated = layered_frame(config, seed)
+    analysis = _analysed_from_truth(config, simulated)
+    assert configuration_correct(analysis, simulated.truth)
+
+
+def _analysed_from_truth(config: CellConfig, simulated: SimulatedFrame) -> Analysis:
+    """The frame analysed from the generator's true features, as the benchmark does."""
     frame = simulated.frame
     pixel, point = grasp_from_cell(config, frame.camera_in_base)
     size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
-    gravity = frame.camera_in_base[:3, :3].T @ np.array([0.0, 0.0, -1.0])
-    analysis = analyse(truth_features(simulated.truth, pixel, point, size), gravity)
-    assert configuration_correct(analysis, simulated.truth)
+    features = truth_features(simulated.truth, pixel, point, size)
+    return analyse(features, gravity_in_camera(frame))
