@@ -26,6 +26,11 @@ class Candidate:
     along_m: float | None
     """How far from the held corner the point lies on the unfolded towel."""
     source: str
+    shortest_side_m: float | None = None
+    """The shortest that side may be, which the spread check holds the grippers' distance
+    to: the estimate itself where a mapping measured the towel; where only its hang did,
+    the short side of the longest towel (MAX_ASPECT) with that diagonal, since a side
+    taken for a square's is far too long for a long towel held at its short side."""
     handover: bool = False
     """The lowest point: once held, the other gripper lets go (a new corner is held)."""
 

@@ -22,6 +22,7 @@ from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.ik import GraspPose
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName, TableConfig
+from unfold_towel.errors import PerceptionError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import (
     FloatArray,
@@ -30,6 +31,8 @@ from unfold_towel.geometry import (
     transform_points,
     view_axes,
 )
+from unfold_towel.perception.detect import detect_features
+from unfold_towel.tasks.hold import tcp_in_camera
 
 MIN_APART_FRACTION = 0.8
 TOP_BIN_M = 0.02
@@ -52,6 +55,17 @@ MAX_ASPECT = 2.0
 MIN_DEPTH_FRACTION = 0.7 / MAX_ASPECT
 """The towel's median depth below the grippers, as a fraction of their distance: 70% of
 the shortest other side a towel spread along its long side can have."""
+FOLD_M = 0.4
+"""Spread by two neighbouring corners, a towel hangs as one layer. Cloth pinched in with
+a corner hangs from that gripper as a second layer in front, and perception finds its
+borders inside the outline, starting at the gripper: inner edges hanging from a gripper
+(see :func:`inner_edges`) longer than this are such a fold. A sagging towel's ripples
+show edges too, but scattered over it: on development episodes, a spread the simulation
+judged open had up to 0.36 m of them hanging from a gripper and 2.2 m in all; towels
+still folded at the holder, from cloth pinched in with its corner or a flap tucked behind,
+had 0.6 to 4.2 m hanging from it."""
+HANGS_FROM_M = 0.15
+"""An inner edge whose top end lies this close to a gripper's TCP hangs from it."""
 MIN_DIAGONAL_FRACTION = 0.75
 """Spread, the grippers' distance and the depth below them span at least this fraction
 of the length the towel hung from one corner (its diagonal, less what folds took)."""
@@ -105,6 +119,16 @@ class TautWatch:
 
 
 @dataclass(frozen=True)
+class InnerEdges:
+    """Edges perception finds inside the outline of a towel hanging from both grippers,
+    by 3D length (m), and how much of that hangs from each gripper."""
+
+    total_m: float
+    from_holder_m: float
+    from_free_m: float
+
+
+@dataclass(frozen=True)
 class SpreadCheck:
     spread: bool
     reason: str
@@ -114,6 +138,62 @@ class SpreadCheck:
     depth_m: float = 0.0
     """The towel's median depth below the line between the grippers."""
     bottom_uneven_fraction: float = 1.0
+    inner: InnerEdges | None = None
+
+
+def shortest_side(hang_m: float) -> float:
+    """The shortest side a towel at most MAX_ASPECT times as long as wide can have, hung
+    ``hang_m`` (its diagonal) from a corner: all a hang tells of the side to spread."""
+    return hang_m / float(np.hypot(1.0, MAX_ASPECT))
+
+
+def inner_edges(
+    frame: DepthFrame, holder_tcp: HomogeneousMatrix, free_tcp: HomogeneousMatrix
+) -> InnerEdges | None:
+    """The edges inside the outline of the towel hanging from both grippers, lower than
+    TOP_WITHIN_M below them (at the top, the fingers hide the outline); None when
+    perception finds no towel below either. An edge
+    hangs from a gripper when its top end lies within :data:`HANGS_FROM_M` of it, or when
+    it meets, at a junction, an inner edge that does: a fold's borders hang together."""
+    features = None
+    for tcp in (holder_tcp, free_tcp):
+        pixel, point = tcp_in_camera(tcp, frame.camera_in_base, frame.intrinsics)
+        try:
+            features = detect_features(frame, (float(pixel[0]), float(pixel[1])), point)
+            break
+        except PerceptionError:
+            continue
+    if features is None:
+        return None
+    a, b = holder_tcp[:3, 3], free_tcp[:3, 3]
+    run = b - a
+    lengths: dict[int, float] = {}
+    tops: dict[int, FloatArray] = {}
+    for index, edge in enumerate(features.edges):
+        if edge.silhouette:
+            continue
+        points = transform_points(frame.camera_in_base, np.asarray(edge.points_camera_m))
+        t = np.clip((points - a) @ run / max(float(run @ run), 1e-9), 0.0, 1.0)
+        if (a[2] + t * run[2] - points[:, 2]).max() <= TOP_WITHIN_M:
+            continue
+        lengths[index] = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
+        tops[index] = points[int(np.argmax(points[:, 2]))]
+    neighbours: dict[int, set[int]] = {index: set() for index in lengths}
+    for junction in features.junctions:
+        met = [index for index in junction.edges if index in lengths]
+        for index in met:
+            neighbours[index].update(met)
+
+    def hanging_from(tcp: FloatArray) -> float:
+        reached = {i for i, top in tops.items() if np.linalg.norm(top - tcp) <= HANGS_FROM_M}
+        frontier = list(reached)
+        while frontier:
+            for other in neighbours[frontier.pop()] - reached:
+                reached.add(other)
+                frontier.append(other)
+        return sum(lengths[i] for i in reached)
+
+    return InnerEdges(sum(lengths.values()), hanging_from(a), hanging_from(b))
 
 
 def spread_poses(
@@ -226,7 +306,7 @@ def check_spread(
     holder_tcp: HomogeneousMatrix,
     free_tcp: HomogeneousMatrix,
     free_holding: bool,
-    side_estimate_m: float | None,
+    shortest_side_m: float | None,
     table: TableConfig,
     hang_m: float | None = None,
 ) -> SpreadCheck:
@@ -236,17 +316,18 @@ def check_spread(
     its diagonal. Spread by two neighbouring corners, the distance between the grippers
     and the depth below them are its two sides, so together they span that diagonal;
     a towel still folded or bunched up between the grippers spans less, however straight
-    its top and even its bottom look.
+    its top and even its bottom look. A fold pinched in with either corner hangs from its
+    gripper in front of the towel, and perception sees its borders (:data:`FOLD_M`).
     """
     a, b = holder_tcp[:3, 3], free_tcp[:3, 3]
     apart = float(np.linalg.norm(b - a))
     if not free_holding:
         return SpreadCheck(False, "the free gripper lost the towel", apart, 0.0, 0.0)
-    if side_estimate_m is not None and apart < MIN_APART_FRACTION * side_estimate_m:
+    if shortest_side_m is not None and apart < MIN_APART_FRACTION * shortest_side_m:
         return SpreadCheck(
             False,
             f"grippers {apart:.2f} m apart, under {MIN_APART_FRACTION:.0%} of the "
-            f"{side_estimate_m:.2f} m side",
+            f"{shortest_side_m:.2f} m the side may be",
             apart,
             0.0,
             0.0,
@@ -286,8 +367,11 @@ def check_spread(
     fraction = float(np.mean(straight)) if straight else 0.0
     depth, uneven = _bottom(towel, s, a, b, lateral, s_a, s_b)
     spans = float(np.hypot(apart, depth))
+    inner = inner_edges(frame, holder_tcp, free_tcp)
     spread = (
-        fraction >= TOP_STRAIGHT_FRACTION
+        inner is not None
+        and max(inner.from_holder_m, inner.from_free_m) <= FOLD_M
+        and fraction >= TOP_STRAIGHT_FRACTION
         and outside <= OUTSIDE_FRACTION
         and uneven <= BOTTOM_UNEVEN_FRACTION
         and depth >= MIN_DEPTH_FRACTION * apart
@@ -300,7 +384,15 @@ def check_spread(
     )
     if hang_m is not None:
         reason += f", spanning {spans:.2f} m of the {hang_m:.2f} m it hung from a corner"
-    return SpreadCheck(spread, reason, apart, fraction, outside, depth, uneven)
+    if inner is None:
+        reason += ", and perception finds no towel below either gripper"
+    else:
+        reason += (
+            f", {inner.total_m:.2f} m of edges inside its outline, "
+            f"{inner.from_holder_m:.2f} m hanging from the holder and "
+            f"{inner.from_free_m:.2f} m from the other gripper"
+        )
+    return SpreadCheck(spread, reason, apart, fraction, outside, depth, uneven, inner)
 
 
 def _bottom(

@@ -37,10 +37,13 @@ from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.spread import (
+    FOLD_M,
+    SpreadCheck,
     TautWatch,
     check_spread,
     plan_spread,
     plan_stretch,
+    shortest_side,
     spread_distances,
 )
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
@@ -418,6 +421,7 @@ class UnfoldTask:
                 width if t.corner == "upper" else height,
                 float(np.hypot(*t.towel_coords_m)),
                 f"topology: {t.corner} corner",
+                width if t.corner == "upper" else height,
             )
             for t in targets
         ]
@@ -431,7 +435,10 @@ class UnfoldTask:
     ) -> list[Candidate]:
         """Taken for the corner itself: once held, the towel is spread and checked, along
         the side of a square with the diagonal it hangs by (no mapping gives its size)."""
-        side = None if self._hang_m is None else self._hang_m / np.sqrt(2.0)
+        side = shortest = None
+        if self._hang_m is not None:
+            side = self._hang_m / np.sqrt(2.0)
+            shortest = shortest_side(self._hang_m)
         return [
             Candidate(
                 transform_points(frame.camera_in_base, np.array(c.point_camera_m))[0],
@@ -439,6 +446,7 @@ class UnfoldTask:
                 side,
                 None,
                 f"corner in view ({c.angle_deg:.0f} deg)",
+                shortest,
             )
             for c in corners[: self.task.grasp_candidates]
         ]
@@ -685,6 +693,8 @@ class UnfoldTask:
         if result[0] is State.RETURN:
             self.holder, self.free = self.free, self.holder
             self.phase = "unfold"
+            # Points let go were kept relative to the old holder: they mean nothing now.
+            self._tried = []
             self._after_return = State.PRESENT
             self._start_return()
             return State.RETURN, f"{self.holder} holds a corner; {self.free} arm goes home"
@@ -760,7 +770,7 @@ class UnfoldTask:
             self.model.tcp_pose(q, self.holder),
             self.model.tcp_pose(q, self.free),
             self.cell.grippers[self.free].holding(),
-            self._chosen.side_length_m if self._chosen else None,
+            self._chosen.shortest_side_m if self._chosen else None,
             self.config.table,
             self._hang_m,
         )
@@ -770,12 +780,22 @@ class UnfoldTask:
             step.outcome = "unfolded"
             return State.DONE, f"hangs from two neighbouring corners: {check.reason}"
         step.outcome = f"not spread: {check.reason}"
-        if self.strategy is Strategy.LOWEST_POINT:
+        if self.strategy is Strategy.LOWEST_POINT or self._fold_at_holder(check):
             self._grip(self.holder, close=False)
             return State.HANDOVER, f"{step.outcome}; {self.holder} lets go, {self.free} holds"
         self._after_return = State.CAPTURE
         self._start_release()
         return State.RELEASE, f"{step.outcome}; release and regrasp"
+
+    def _fold_at_holder(self, check: SpreadCheck) -> bool:
+        """A fold hangs from the holder while the free gripper holds a corner: the holder
+        pinched more cloth than its corner, which no regrasp by the free arm undoes. The
+        holder lets go instead, so the fold falls open and the towel hangs from the corner
+        the free gripper took, cleanly; unfolding goes on from there."""
+        return (
+            check.inner is not None
+            and check.inner.from_holder_m > FOLD_M >= check.inner.from_free_m
+        )
 
     def _untried_first(self, candidates: list[Candidate]) -> list[Candidate]:
         """Points grasped before, that the towel fell back to, after the others: kept,

@@ -9,18 +9,34 @@ from unfold_towel.arms.ik import GraspPose
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import JointConfiguration
-from unfold_towel.tasks.spread import check_spread, plan_spread, spread_distances
+from unfold_towel.robots.sim.sensor_noise import apply_sensor_model
+from unfold_towel.tasks.spread import (
+    FOLD_M,
+    check_spread,
+    plan_spread,
+    shortest_side,
+    spread_distances,
+)
 
 PLANE_X_M = 0.55
 TOP_Z_M = 1.4
+FLAP_M = 0.03
+FLAP_WIDTH_M = 0.25
 
 
 def _hanging_sheet(
-    config: CellConfig, width_m: float, depth_m: float, centre_y_m: float = 0.0
+    config: CellConfig,
+    width_m: float,
+    depth_m: float,
+    centre_y_m: float = 0.0,
+    flap_at_y_m: float | None = None,
 ) -> DepthFrame:
-    """Depth of a flat sheet in the plane x = 0.55 m facing the camera, its top edge
-    straight between y = centre +- width/2 at the grippers' height, hanging depth_m
-    below; behind it, the front face of the stand the arms sit on."""
+    """Depth, through the sensor model, of a flat sheet in the plane x = 0.55 m facing
+    the camera, its top edge straight between y = centre +- width/2 at the grippers'
+    height, hanging depth_m below; behind it, the front face of the stand the arms sit
+    on. With ``flap_at_y_m``, a fold hangs in front of it from the top there, as cloth
+    pinched in with the corner does: a triangle from that point, FLAP_M in front,
+    widening inwards to FLAP_WIDTH_M 90% of the way down."""
     camera = config.camera
     intrinsics = camera.camera_info.intrinsics
     camera_in_base = camera.pose_in_base.matrix
@@ -39,13 +55,26 @@ def _hanging_sheet(
     hit = origin + t[..., None] * rays_base
     on_sheet = (np.abs(hit[..., 1] - centre_y_m) <= width_m / 2) & (hit[..., 2] <= TOP_Z_M)
     on_sheet &= hit[..., 2] >= TOP_Z_M - depth_m
+    sheet_t = np.where(on_sheet, t, np.inf)
+    if flap_at_y_m is not None:
+        towards = np.sign(origin[0] - PLANE_X_M)
+        t_flap = (PLANE_X_M + towards * FLAP_M - origin[0]) / rays_base[..., 0]
+        flap = origin + t_flap[..., None] * rays_base
+        inwards = np.sign(centre_y_m - flap_at_y_m)
+        across = (flap[..., 1] - flap_at_y_m) * inwards
+        below = (TOP_Z_M - flap[..., 2]) / (0.9 * depth_m)
+        on_flap = (across >= 0.0) & (across <= FLAP_WIDTH_M * below) & (below <= 1.0)
+        sheet_t = np.where(on_flap, np.minimum(sheet_t, t_flap), sheet_t)
     table = config.table
     t_stand = (table.x_range_m[1] - origin[0]) / rays_base[..., 0]
     stand = origin + t_stand[..., None] * rays_base
     on_stand = (stand[..., 1] >= table.y_range_m[0]) & (stand[..., 1] <= table.y_range_m[1])
     on_stand &= (stand[..., 2] >= 0.0) & (stand[..., 2] <= table.height_m)
     # Depth along the optical axis is the ray parameter times the ray's z (1 here).
-    depth = np.where(on_sheet, t, np.where(on_stand, t_stand, 0.0)).astype(np.float32)
+    exact = np.where(np.isfinite(sheet_t), sheet_t, np.where(on_stand, t_stand, np.inf))
+    depth = apply_sensor_model(
+        exact, np.ones(exact.shape), intrinsics, camera.sensor, np.random.default_rng(0)
+    )
     return DepthFrame(depth, intrinsics, camera_in_base, camera.frame_id, 0.0)
 
 
@@ -61,6 +90,24 @@ def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
     assert check.spread, check.reason
 
 
+def test_a_fold_hanging_from_the_holder_is_seen_and_not_spread(config: CellConfig) -> None:
+    """Spread by the right corners with cloth still pinched in beside the held one, the
+    towel passes every test of its outline (development seed 2004 ended DONE so, its
+    neighbouring corner held, the side 0.68 m spread 0.48 m). Perception sees the fold's
+    border inside the outline, hanging from the holder's gripper."""
+    plain = check_spread(
+        _hanging_sheet(config, 0.4, 0.3), _tcp(0.2), _tcp(-0.2), True, 0.4, config.table
+    )
+    assert plain.inner is not None
+    assert plain.inner.total_m < 0.05, plain.reason
+    frame = _hanging_sheet(config, 0.4, 0.3, flap_at_y_m=0.2)
+    check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
+    assert not check.spread
+    assert check.inner is not None
+    assert check.inner.from_holder_m > FOLD_M, check.reason
+    assert check.inner.from_free_m < 0.05, check.reason
+
+
 def test_the_stand_beside_a_long_spread_is_not_taken_for_cloth(config: CellConfig) -> None:
     """A 0.83 m side spread off to one side, as the right arm spreads a long towel: the
     camera, off to that side, sees the stand's face within the slab the check looks in.
@@ -69,6 +116,23 @@ def test_the_stand_beside_a_long_spread_is_not_taken_for_cloth(config: CellConfi
     frame = _hanging_sheet(config, 0.83, 0.42, centre_y_m=-0.415)
     check = check_spread(frame, _tcp(0.0), _tcp(-0.83), True, 0.83, config.table)
     assert check.outside_fraction < 0.01, check.reason
+    assert check.spread, check.reason
+
+
+def test_a_long_towel_spread_by_its_short_side_passes(config: CellConfig) -> None:
+    """A 0.8 x 0.4 m towel hangs 0.9 m from a corner; spread by its short side, its
+    grippers are 0.42 m apart. Taken for a square's, the side would be 0.64 m and the
+    spread short of it (development seed 2002 let go of a neighbouring corner so); the
+    shortest side a towel with that diagonal may have is 0.40 m."""
+    frame = _hanging_sheet(config, 0.42, 0.8)
+    square = check_spread(
+        frame, _tcp(0.21), _tcp(-0.21), True, 0.9 / np.sqrt(2.0), config.table, hang_m=0.9
+    )
+    assert not square.spread
+    assert "under 80%" in square.reason
+    check = check_spread(
+        frame, _tcp(0.21), _tcp(-0.21), True, shortest_side(0.9), config.table, hang_m=0.9
+    )
     assert check.spread, check.reason
 
 

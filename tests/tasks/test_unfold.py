@@ -125,6 +125,37 @@ class _JudgeAtCapture(TaskObserver):
             self.verdicts.append(self.world.judge())
 
 
+def test_a_fold_pinched_in_at_the_holder_is_let_fall_open(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """Seed 4, a fold pinched in with the held corner: the free arm takes a neighbouring
+    corner, and the spread towel shows the fold hanging from the holder. No regrasp by
+    the free arm undoes that, so the holder lets go: the towel hangs from the corner the
+    free gripper holds, its fold fallen open, and the next step starts from there."""
+    judge = _JudgeAtVerify()
+    outcome, world = run_scenario(
+        config,
+        planner,
+        seed=4,
+        style="pinched_fold",
+        observers=[judge],
+        on_world=lambda w: setattr(judge, "world", w),
+    )
+    path = _path(outcome)
+    assert ("verify", "handover") in path, path
+    handover = next(t for t in outcome.transitions if t.target is State.HANDOVER)
+    assert "hanging from the holder" in handover.reason
+    assert not judge.verdicts[0].unfolded
+    assert judge.verdicts[0].corners_held == {"left": "held", "right": "neighbour_b"}
+    assert path[path.index(("verify", "handover")) :][:3] == [
+        ("verify", "handover"),
+        ("handover", "return"),
+        ("return", "present"),
+    ]
+    assert world.judge().corners_held == {"left": None, "right": "neighbour_b"}
+    assert outcome.state is State.NOT_UNFOLDED  # no regrasp was allowed after it
+
+
 def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
