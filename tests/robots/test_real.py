@@ -117,7 +117,7 @@ def test_bring_up_reads_every_reachable_device_and_moves_nothing(
 
     from unfold_towel.robots import real, ur_arm
 
-    from tests.robots.test_cameras import _push, _software_camera
+    from tests.robots.test_realsense import _push, _software_camera
     from tests.robots.test_robotiq import URCap
     from tests.robots.test_ur_arm import FakeController
 
