@@ -10,6 +10,7 @@ import json
 import os
 import shutil
 import tempfile
+from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
@@ -96,7 +97,7 @@ def _write_step(folder: Path, step: StepRecord) -> None:
             }
             for c in step.candidates
         ],
-        "spread_check": None if step.spread is None else step.spread.__dict__,
+        "spread_check": None if step.spread is None else asdict(step.spread),
     }
     (folder / "outcome.json").write_text(json.dumps(outcome, indent=1))
 
