@@ -780,9 +780,15 @@ class UnfoldTask:
             step.outcome = "unfolded"
             return State.DONE, f"hangs from two neighbouring corners: {check.reason}"
         step.outcome = f"not spread: {check.reason}"
-        if self.strategy is Strategy.LOWEST_POINT or self._fold_at_holder(check):
+        if self.strategy is Strategy.LOWEST_POINT:
             self._grip(self.holder, close=False)
             return State.HANDOVER, f"{step.outcome}; {self.holder} lets go, {self.free} holds"
+        if self._fold_at_holder(check):
+            self._grip(self.holder, close=False)
+            return State.HANDOVER, (
+                f"{step.outcome}; a fold hangs from the {self.holder} gripper: it lets go, "
+                f"{self.free} holds"
+            )
         self._after_return = State.CAPTURE
         self._start_release()
         return State.RELEASE, f"{step.outcome}; release and regrasp"

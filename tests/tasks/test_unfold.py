@@ -144,7 +144,7 @@ def test_a_fold_pinched_in_at_the_holder_is_let_fall_open(
     path = _path(outcome)
     assert ("verify", "handover") in path, path
     handover = next(t for t in outcome.transitions if t.target is State.HANDOVER)
-    assert "hanging from the holder" in handover.reason
+    assert "a fold hangs from the left gripper: it lets go, right holds" in handover.reason
     assert not judge.verdicts[0].unfolded
     assert judge.verdicts[0].corners_held == {"left": "held", "right": "neighbour_b"}
     assert path[path.index(("verify", "handover")) :][:3] == [
