@@ -139,6 +139,9 @@ class SpreadCheck:
     """The towel's median depth below the line between the grippers."""
     bottom_uneven_fraction: float = 1.0
     inner: InnerEdges | None = None
+    spread_but_for_folds: bool = False
+    """Every test passed but the one for folds: held by its corners, the towel would
+    hang spread if the cloth pinched in with them fell open."""
 
 
 def shortest_side(hang_m: float) -> float:
@@ -367,16 +370,16 @@ def check_spread(
     fraction = float(np.mean(straight)) if straight else 0.0
     depth, uneven = _bottom(towel, s, a, b, lateral, s_a, s_b)
     spans = float(np.hypot(apart, depth))
-    inner = inner_edges(frame, holder_tcp, free_tcp)
-    spread = (
-        inner is not None
-        and max(inner.from_holder_m, inner.from_free_m) <= FOLD_M
-        and fraction >= TOP_STRAIGHT_FRACTION
+    outline = (
+        fraction >= TOP_STRAIGHT_FRACTION
         and outside <= OUTSIDE_FRACTION
         and uneven <= BOTTOM_UNEVEN_FRACTION
         and depth >= MIN_DEPTH_FRACTION * apart
         and (hang_m is None or spans >= MIN_DIAGONAL_FRACTION * hang_m)
     )
+    inner = inner_edges(frame, holder_tcp, free_tcp)
+    folded = inner is None or max(inner.from_holder_m, inner.from_free_m) > FOLD_M
+    spread = outline and not folded
     reason = (
         f"grippers {apart:.2f} m apart, top edge straight over {fraction:.0%}, "
         f"{outside:.1%} of the cloth beyond the grippers, hanging {depth:.2f} m below "
@@ -392,7 +395,7 @@ def check_spread(
             f"{inner.from_holder_m:.2f} m hanging from the holder and "
             f"{inner.from_free_m:.2f} m from the other gripper"
         )
-    return SpreadCheck(spread, reason, apart, fraction, outside, depth, uneven, inner)
+    return SpreadCheck(spread, reason, apart, fraction, outside, depth, uneven, inner, outline)
 
 
 def _bottom(

@@ -794,12 +794,15 @@ class UnfoldTask:
         return State.RELEASE, f"{step.outcome}; release and regrasp"
 
     def _fold_at_holder(self, check: SpreadCheck) -> bool:
-        """A fold hangs from the holder while the free gripper holds a corner: the holder
-        pinched more cloth than its corner, which no regrasp by the free arm undoes. The
-        holder lets go instead, so the fold falls open and the towel hangs from the corner
-        the free gripper took, cleanly; unfolding goes on from there."""
+        """The towel hangs spread but for a fold from the holder: the holder pinched more
+        cloth than its corner, which no regrasp by the free arm undoes. The holder lets go
+        instead, so the fold falls open and the towel hangs from the corner the free
+        gripper took, cleanly; unfolding goes on from there. Anything else wrong with the
+        spread (a V, a slant, cloth beyond a gripper) says the free gripper holds no
+        corner, and then letting go of the held one would lose it."""
         return (
-            check.inner is not None
+            check.spread_but_for_folds
+            and check.inner is not None
             and check.inner.from_holder_m > FOLD_M >= check.inner.from_free_m
         )
 

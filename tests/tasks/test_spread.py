@@ -103,6 +103,7 @@ def test_a_fold_hanging_from_the_holder_is_seen_and_not_spread(config: CellConfi
     frame = _hanging_sheet(config, 0.4, 0.3, flap_at_y_m=0.2)
     check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
     assert not check.spread
+    assert check.spread_but_for_folds
     assert check.inner is not None
     assert check.inner.from_holder_m > FOLD_M, check.reason
     assert check.inner.from_free_m < 0.05, check.reason
