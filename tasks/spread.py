@@ -377,7 +377,10 @@ def check_spread(
         and depth >= MIN_DEPTH_FRACTION * apart
         and (hang_m is None or spans >= MIN_DIAGONAL_FRACTION * hang_m)
     )
-    inner = inner_edges(frame, holder_tcp, free_tcp)
+    # Perception costs more than the rest of the check: only a towel that passes the
+    # rest needs it (for the verdict, and for whether a fold at the holder is all that
+    # is wrong).
+    inner = inner_edges(frame, holder_tcp, free_tcp) if outline else None
     folded = inner is None or max(inner.from_holder_m, inner.from_free_m) > FOLD_M
     spread = outline and not folded
     reason = (
@@ -387,9 +390,9 @@ def check_spread(
     )
     if hang_m is not None:
         reason += f", spanning {spans:.2f} m of the {hang_m:.2f} m it hung from a corner"
-    if inner is None:
+    if outline and inner is None:
         reason += ", and perception finds no towel below either gripper"
-    else:
+    elif inner is not None:
         reason += (
             f", {inner.total_m:.2f} m of edges inside its outline, "
             f"{inner.from_holder_m:.2f} m hanging from the holder and "
