@@ -107,9 +107,24 @@ def assemble(
         chain.points = _simplify(chain.points, params.douglas_peucker_px)
         chain.edge_class = classify(chain.direction, down, params.class_tolerance_deg)
     chains = [c for c in chains if c.length >= params.min_edge_px]
+    junctions = _kept_junctions(chains, grasp_pixel, image_size, params)
+    _extend_to_grasp(chains, junctions, grasp_pixel, params)
+    _mark_folds(chains)
+    if _split_folds(chains, junctions, params):
+        junctions = _kept_junctions(chains, grasp_pixel, image_size, params)
+        _extend_to_grasp(chains, junctions, grasp_pixel, params)
+    return chains, junctions
+
+
+def _kept_junctions(
+    chains: list[Chain],
+    grasp_pixel: FloatArray,
+    image_size: tuple[int, int],
+    params: PerceptionParams,
+) -> list[JunctionDraft]:
     width, height = image_size
     r = params.junction_radius_px
-    junctions = [
+    return [
         j
         for j in _junctions(chains, r, grasp_pixel, params)
         # Edges meeting at the grasp point meet at the gripper: that point is known apart.
@@ -118,9 +133,6 @@ def assemble(
         and r <= j.pixel[0] <= width - 1 - r
         and r <= j.pixel[1] <= height - 1 - r
     ]
-    _extend_to_grasp(chains, junctions, grasp_pixel, params)
-    _mark_folds(chains)
-    return chains, junctions
 
 
 def _connected(segments: list[Segment], params: PerceptionParams) -> list[Segment]:
@@ -401,30 +413,108 @@ def _mark_folds(chains: list[Chain]) -> None:
     cross such a step from its near side. A free outline sees either the
     silhouette across or a step from its far side.
     """
-    inner = [c for c in chains if not c.silhouette]
-    if not inner:
+    if not any(not c.silhouette for c in chains):
         return
     for c in chains:
-        if not c.silhouette:
+        if c.silhouette:
+            c.fold = _fold_votes(c, chains) > 0
+
+
+def _fold_votes(c: Chain, chains: list[Chain]) -> int:
+    """Rays cast both ways from three points along c: +1 for each that first meets an
+    inner step from its near side, -1 from its far side."""
+    votes = 0
+    for s in (0.25, 0.5, 0.75):
+        p0, p1 = _point_at(c, s)
+        d = (p1 - p0) / max(float(np.linalg.norm(p1 - p0)), 1e-9)
+        origin = p0 + (p1 - p0) * 0.5
+        for inward in (np.array([-d[1], d[0]]), np.array([d[1], -d[0]])):
+            hit = _first_hit(origin + 2.0 * inward, inward, chains, c)
+            if hit is None:
+                continue
+            other, hit_point = hit
+            if other.silhouette:
+                continue
+            # Which side of the step the ray came from.
+            od = other.direction
+            left = np.array([-od[1], od[0]])
+            came_from = 1 if (origin - hit_point) @ left > 0 else -1
+            votes += 1 if came_from == other.near_side else -1
+    return votes
+
+
+def _split_folds(
+    chains: list[Chain], junctions: list[JunctionDraft], params: PerceptionParams
+) -> bool:
+    """Cut a fold on the silhouette where a flap's border leaves it, when only one side
+    of the cut is a fold.
+
+    A flap folded to the front ends where its border meets the fold line; past
+    that point the silhouette is the layer behind's own outline, often within a
+    few degrees of the fold's line, so the two come out as one straight edge
+    and that outline is taken for part of the fold. Rays from each piece say
+    which piece the flap lies along.
+    """
+    r = params.junction_radius_px
+    cuts: dict[int, tuple[Chain, Chain]] = {}
+    for i, c in enumerate(chains):
+        if not (c.silhouette and c.fold):
             continue
-        votes = 0
-        for s in (0.25, 0.5, 0.75):
-            p0, p1 = _point_at(c, s)
-            d = (p1 - p0) / max(float(np.linalg.norm(p1 - p0)), 1e-9)
-            origin = p0 + (p1 - p0) * 0.5
-            for inward in (np.array([-d[1], d[0]]), np.array([d[1], -d[0]])):
-                hit = _first_hit(origin + 2.0 * inward, inward, chains, c)
-                if hit is None:
-                    continue
-                other, hit_point = hit
-                if other.silhouette:
-                    continue
-                # Which side of the step the ray came from.
-                od = other.direction
-                left = np.array([-od[1], od[0]])
-                came_from = 1 if (origin - hit_point) @ left > 0 else -1
-                votes += 1 if came_from == other.near_side else -1
-        c.fold = votes > 0
+        for j in junctions:
+            if i not in j.edges or not _border_ends_at(chains, j, r):
+                continue
+            pieces = _cut_at(c, j.pixel, params.min_edge_px)
+            if pieces is None:
+                continue
+            others = [o for o in chains if o is not c]
+            votes = [_fold_votes(p, [*others, *pieces]) for p in pieces]
+            if (votes[0] > 0) != (votes[1] > 0):
+                for piece, v in zip(pieces, votes, strict=True):
+                    piece.fold = v > 0
+                cuts[i] = pieces
+                break  # one cut per fold: the flap ends at one of its ends
+    chains[:] = [piece for i, c in enumerate(chains) for piece in cuts.get(i, (c,))]
+    return bool(cuts)
+
+
+def _border_ends_at(chains: list[Chain], j: JunctionDraft, radius: float) -> bool:
+    """Whether an inner edge of the junction has an end at it."""
+    return any(
+        not chains[k].silhouette
+        and min(
+            np.linalg.norm(chains[k].upper - j.pixel), np.linalg.norm(chains[k].lower - j.pixel)
+        )
+        <= radius
+        for k in j.edges
+    )
+
+
+def _cut_at(c: Chain, point: FloatArray, shortest: float) -> tuple[Chain, Chain] | None:
+    """c in two at the point of it nearest to ``point``, when both pieces are long enough."""
+    pts = np.array(c.points)
+    lengths = np.linalg.norm(np.diff(pts, axis=0), axis=1)
+    best: tuple[float, int, FloatArray] | None = None
+    for k in range(len(pts) - 1):
+        ab = pts[k + 1] - pts[k]
+        t = float(np.clip((point - pts[k]) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0))
+        foot = pts[k] + t * ab
+        distance = float(np.linalg.norm(point - foot))
+        if best is None or distance < best[0]:
+            best = (distance, k, foot)
+    assert best is not None
+    _, k, foot = best
+    upper_length = float(lengths[:k].sum() + np.linalg.norm(foot - pts[k]))
+    if min(upper_length, float(lengths.sum()) - upper_length) < shortest:
+        return None
+    upper = [*(p.copy() for p in c.points[: k + 1]), foot.copy()]
+    lower = [foot.copy(), *(p.copy() for p in c.points[k + 1 :])]
+    pieces = []
+    for points in (upper, lower):
+        piece = Chain(points, c.silhouette, c.support, c.strength, c.near_side, c.edge_class)
+        piece.fold = c.fold
+        pieces.append(piece)
+    pieces[0].reaches_grasp = c.reaches_grasp
+    return pieces[0], pieces[1]
 
 
 def _point_at(c: Chain, s: float) -> tuple[FloatArray, FloatArray]:

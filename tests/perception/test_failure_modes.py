@@ -18,7 +18,13 @@ from unfold_towel.perception.lines import Segment
 from unfold_towel.perception.params import PerceptionParams
 from unfold_towel.robots.sim.layered import layered_frame, random_layered_towel, render_layered
 from unfold_towel.robots.sim.truth import SimulatedFrame
-from unfold_towel.tasks.perception_bench import score_frame
+from unfold_towel.tasks.perception_bench import (
+    EDGE_DISTANCE_PX,
+    aligned_distance,
+    polyline_samples,
+    score_frame,
+    wanted_edges,
+)
 
 from tests.conftest import Detect
 
@@ -145,3 +151,23 @@ def test_missing_junction_a_fold_meeting_the_outline_at_a_shallow_angle(
     simulated = layered_frame(config, 26)
     score = score_frame(detect(simulated.frame), simulated.truth, 0.0)
     assert score.found_junctions == score.true_junctions
+
+
+@pytest.mark.parametrize("seed", [2073, 2285, 4036])
+def test_missing_junction_a_flap_ending_partway_along_a_straight_silhouette(
+    config: CellConfig, detect: Detect, seed: int
+) -> None:
+    """A flap folded to the front along the silhouette, whose fold line runs within a
+    few degrees of the outline it meets: past the flap's end the silhouette is the
+    outline of the layer behind, not more of the fold (each seed came out as one fold
+    edge)."""
+    simulated = layered_frame(config, seed)
+    features = detect(simulated.frame)
+    grasp = np.asarray(features.grasp_pixel)
+    for edge in wanted_edges(simulated.truth, grasp):
+        points, directions = polyline_samples(edge.pixels)
+        distances = [aligned_distance(points, directions, e.pixels) for e in features.edges]
+        nearest = np.argmin(distances, axis=0)
+        covered = np.min(distances, axis=0) <= EDGE_DISTANCE_PX
+        kinds = [features.edges[int(k)].kind.value for k in nearest[covered]]
+        assert max(set(kinds), key=kinds.count) == edge.kind, edge.pixels[[0, -1]].tolist()
