@@ -49,6 +49,10 @@ NEAR_KNOWN_PX = 4.0
 """A ray within this angle and distance of a known edge is that edge, unless it is longer
 than ABSORB_FRACTION of the ray: then the ray joins that edge's pieces."""
 ABSORB_FRACTION = 0.8
+OVERSHOOT_MIN_PX = 6.0
+"""A ray's stretch past a known edge along it this long must show that edge's step."""
+OVERSHOOT_SHARE = 0.5
+"""Of the known edge's mean step, what a stretch of the same edge shows at least."""
 ECHO_ANGLE_DEG = 20.0
 ECHO_PX = 5.0
 """A ray mostly this close to a longer edge at a small angle follows it, then leaves it."""
@@ -233,6 +237,7 @@ def _as_segment(
     length = float(np.linalg.norm(d))
     d = d / length
     samples = start + np.arange(0.0, length, 1.0)[:, None] * d
+    pieces: list[Segment] = []
     for other in known:
         od = other.direction
         if (other.silhouette or other.length >= length) and abs(float(d @ od)) >= np.cos(
@@ -248,6 +253,7 @@ def _as_segment(
         if abs(float(d @ od)) < np.cos(np.radians(KNOWN_ANGLE_DEG)):
             continue
         if not other.silhouette and other.length < ABSORB_FRACTION * length:
+            pieces.append(other)
             continue  # a piece of this edge: the ray joins the pieces, assembly drops them
         n = np.array([-od[1], od[0]])
         mid = start + d * length / 2
@@ -266,7 +272,50 @@ def _as_segment(
             start, end, support = r_start, r_end, r_support
     if support < MIN_SUPPORT:
         return None  # a ray across the grain of the ridge pixels, not along an edge
+    if any(_overshoots(evidence, start, end, piece) for piece in pieces):
+        return None
     return _verified(evidence, start, end, params, support)
+
+
+def _overshoots(evidence: Evidence, start: FloatArray, end: FloatArray, piece: Segment) -> bool:
+    """Whether the segment runs on past a known edge along it where that edge's step is not.
+
+    A ray from a flap's tip along another flap's border passes between the
+    two tips, then on along the border: most of its length lies on the border,
+    so its mean step passes, and it would replace the border with a longer one
+    that joins the tips. Its stretch off the border shows a fraction of the
+    border's step, what the tips' own borders lend it; a stretch of the same
+    edge shows about as much. A gap in the evidence (a dropout) refutes nothing.
+    """
+    d = end - start
+    length = float(np.linalg.norm(d))
+    d = d / max(length, 1e-9)
+    n = np.array([-d[1], d[0]])
+    if max(abs(float((p - start) @ n)) for p in (piece.start, piece.end)) > NEAR_KNOWN_PX:
+        return False
+    lo, hi = sorted(float((p - start) @ d) for p in (piece.start, piece.end))
+    step, side = mean_step(evidence, piece.start, piece.end)
+    if float((piece.end - piece.start) @ d) < 0:
+        side = -side
+    for a, b in ((0.0, lo), (hi, length)):
+        p, q = start + a * d, start + b * d
+        if b - a < OVERSHOOT_MIN_PX or _inner_samples(evidence, p, q) < OVERSHOOT_MIN_PX:
+            continue
+        stretch, stretch_side = mean_step(evidence, p, q)
+        if stretch < OVERSHOOT_SHARE * step or stretch_side != side:
+            return True
+    return False
+
+
+def _inner_samples(evidence: Evidence, start: FloatArray, end: FloatArray) -> int:
+    """Pixels along the segment where steps were looked for."""
+    length = float(np.linalg.norm(end - start))
+    s = np.arange(0.0, length, 1.0)
+    d = (end - start) / max(length, 1e-9)
+    p = np.round(start + s[:, None] * d - np.array(evidence.origin)).astype(np.int64)
+    h, w = evidence.inner.shape
+    seen = (p[:, 0] >= 0) & (p[:, 0] < w) & (p[:, 1] >= 0) & (p[:, 1] < h)
+    return int(evidence.inner[p[seen, 1], p[seen, 0]].sum())
 
 
 def _support(evidence: Evidence, start: FloatArray, end: FloatArray) -> float:

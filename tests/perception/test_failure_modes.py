@@ -171,3 +171,25 @@ def test_missing_junction_a_flap_ending_partway_along_a_straight_silhouette(
         covered = np.min(distances, axis=0) <= EDGE_DISTANCE_PX
         kinds = [features.edges[int(k)].kind.value for k in nearest[covered]]
         assert max(set(kinds), key=kinds.count) == edge.kind, edge.pixels[[0, -1]].tolist()
+
+
+@pytest.mark.parametrize("seed", [2024, 2720, 4162])
+def test_small_spurious_edge_a_border_is_not_carried_on_to_another_flaps_tip(
+    config: CellConfig, detect: Detect, seed: int
+) -> None:
+    """Two flaps whose tips lie a few pixels apart along one's border: a ray from one tip
+    along the other's border steps well on most of its length, and it came out as one
+    edge joining the tips, the border carried past its end to the other tip."""
+    simulated = layered_frame(config, seed)
+    features = detect(simulated.frame)
+    for edge in (e for e in simulated.truth.edges if e.kind == "outline"):
+        a, b = edge.pixels[0], edge.pixels[-1]
+        d = (b - a) / np.linalg.norm(b - a)
+        for detected in (e for e in features.edges if not e.silhouette):
+            ends = detected.pixels[[0, -1]]
+            beside = np.abs((ends - a) @ np.array([-d[1], d[0]]))
+            if beside.max() > 4.0:
+                continue  # not along this border
+            along = (ends - a) @ d
+            past = max(-along.min(), along.max() - float(np.linalg.norm(b - a)))
+            assert past <= 8.0, (edge.pixels[[0, -1]].tolist(), ends.tolist())
