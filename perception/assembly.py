@@ -208,8 +208,11 @@ def _snap_ends(chains: list[Chain], grasp_pixel: FloatArray, grasp_zone_px: floa
     another edge and meeting it at a shallow angle, as far as the lines take to
     cross: steps are not looked for right beside the silhouette, so folds that
     reach it at a shallow angle near the held corner stop short of it. No end is
-    carried past the grasp point, into the fingers.
+    carried past the grasp point, into the fingers. Every end is carried against
+    the edges as found, then all at once: two ends that stop short of the same
+    corner both reach it, whichever is taken first.
     """
+    moves: list[tuple[Chain, int, FloatArray]] = []
     for c in chains:
         others = [o for o in chains if o is not c]
         if not others:
@@ -254,7 +257,9 @@ def _snap_ends(chains: list[Chain], grasp_pixel: FloatArray, grasp_zone_px: floa
             )
             if usable.any():
                 k = int(np.argmin(np.where(usable, np.abs(along), np.inf)))
-                c.points[which] = points[k]
+                moves.append((c, which, points[k]))
+    for c, which, point in moves:
+        c.points[which] = point
 
 
 def _merge(chains: list[Chain], down: FloatArray, params: PerceptionParams) -> list[Chain]:

@@ -193,3 +193,15 @@ def test_small_spurious_edge_a_border_is_not_carried_on_to_another_flaps_tip(
             along = (ends - a) @ d
             past = max(-along.min(), along.max() - float(np.linalg.norm(b - a)))
             assert past <= 8.0, (edge.pixels[[0, -1]].tolist(), ends.tolist())
+
+
+@pytest.mark.parametrize("seed", [4314, 4458])
+def test_missing_junction_two_silhouette_edges_short_of_one_corner_both_reach_it(
+    config: CellConfig, detect: Detect, seed: int
+) -> None:
+    """A flap's fold on the silhouette meets the outline at 10 degrees, both stopping a few
+    pixels short of their corner: the first carried to where their lines cross left
+    the other too far beside it to follow, and the corner was lost."""
+    simulated = layered_frame(config, seed)
+    score = score_frame(detect(simulated.frame), simulated.truth, 0.0)
+    assert score.found_junctions == score.true_junctions
