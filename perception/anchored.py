@@ -58,7 +58,14 @@ ECHO_PX = 5.0
 """A ray mostly this close to a longer edge at a small angle follows it, then leaves it."""
 TIP_SLACK_PX = 4.0
 MAX_BRIDGE_PX = 80.0
+BRIDGE_SEEN_PX = 20.0
+"""A bridge the step search sees less of than this needs no ridge pixels on it: a short
+border beside the silhouette lies mostly where steps are not looked for, and the few
+pixels it has there are smoothed one-sided; its mean step alone must pass."""
 CORNER_MIN_DEG = 20.0
+MAX_TURN_DEG = 8.0
+"""A refit turning a bridge by more than this follows other ridge pixels: a short border
+beside the silhouette has few of its own."""
 CORNER_REACH_PX = 22.0
 """Silhouette segments whose ends stop this short of each other meet at a corner."""
 
@@ -165,6 +172,7 @@ def _bridge(
     """The border from tip to corner, refitted to its ridge pixels when they follow it
     better: a tip and a corner each lie a few pixels off where the border really ends."""
     start, end, support = tip, corner, _support(evidence, tip, corner)
+    length = float(np.linalg.norm(corner - tip))
     refined = _refine(evidence, tip, corner)
     if refined is not None:
         # The ridge pixels stop short of a corner on the silhouette, where steps are not
@@ -172,12 +180,13 @@ def _bridge(
         r_start, r_end, _ = refined
         d = (r_end - r_start) / max(float(np.linalg.norm(r_end - r_start)), 1e-9)
         offset = corner - r_start
-        if abs(float(offset @ np.array([-d[1], d[0]]))) <= KEEP_ANCHOR_PX:
+        turn = np.degrees(np.arccos(min(abs(float(d @ (corner - tip))) / length, 1.0)))
+        if abs(float(offset @ np.array([-d[1], d[0]]))) <= KEEP_ANCHOR_PX and turn <= MAX_TURN_DEG:
             r_end = r_start + d * float(offset @ d)
             r_support = _support(evidence, r_start, r_end)
             if r_support > support:
                 start, end, support = r_start, r_end, r_support
-    if support < MIN_SUPPORT:
+    if support < MIN_SUPPORT and _inner_samples(evidence, start, end) >= BRIDGE_SEEN_PX:
         return None
     return _verified(evidence, start, end, params, support)
 

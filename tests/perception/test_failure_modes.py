@@ -66,6 +66,9 @@ def test_missing_edge_a_flap_4_mm_in_front_is_found(
         (2010, "a ray from a tip 3 px from another tip, both tried"),
         (2099, "leaving a side at 15 degrees from their common corner: no echo"),
         (403, "a ray whose step stands 8 sigmas above the noise"),
+        (2318, "a bridge the step search sees 13 px of, with few ridge pixels on them"),
+        (4139, "a bridge the step search sees 8 px of, with few ridge pixels on them"),
+        (2023, "a bridge not turned by its refit onto other ridge pixels"),
     ],
 )
 def test_missing_edge_a_flaps_short_border_is_found(
