@@ -333,18 +333,13 @@ def _support(evidence: Evidence, start: FloatArray, end: FloatArray) -> float:
     d = end - start
     length = float(np.linalg.norm(d))
     d = d / max(length, 1e-9)
-    s = np.arange(0.0, length, 1.0)
-    p = np.round(start + s[:, None] * d - np.array(evidence.origin)).astype(np.int64)
-    h, w = evidence.inner.shape
-    seen = (p[:, 0] >= 0) & (p[:, 0] < w) & (p[:, 1] >= 0) & (p[:, 1] < h)
-    seen[seen] = evidence.inner[p[seen, 1], p[seen, 0]]
     rel = evidence.points[~evidence.silhouette] - start
     along = rel @ d
     on = (
         (np.abs(rel @ np.array([-d[1], d[0]])) <= REFIT_WIDTH_PX) & (along >= 0) & (along <= length)
     )
     covered = np.unique(np.round(along[on]).astype(np.int64)).size
-    return min(covered / max(int(seen.sum()), 1), 1.0)
+    return min(covered / max(_inner_samples(evidence, start, end), 1), 1.0)
 
 
 def _refine(

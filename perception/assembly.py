@@ -418,7 +418,7 @@ def _mark_folds(chains: list[Chain]) -> None:
     cross such a step from its near side. A free outline sees either the
     silhouette across or a step from its far side.
     """
-    if not any(not c.silhouette for c in chains):
+    if all(c.silhouette for c in chains):
         return
     for c in chains:
         if c.silhouette:
@@ -465,13 +465,13 @@ def _split_folds(
     for i, c in enumerate(chains):
         if not (c.silhouette and c.fold):
             continue
+        others = [o for o in chains if o is not c]
         for j in junctions:
             if i not in j.edges or not _border_ends_at(chains, j, r):
                 continue
             pieces = _cut_at(c, j.pixel, params.min_edge_px)
             if pieces is None:
                 continue
-            others = [o for o in chains if o is not c]
             votes = [_fold_votes(p, [*others, *pieces]) for p in pieces]
             if (votes[0] > 0) != (votes[1] > 0):
                 for piece, v in zip(pieces, votes, strict=True):
