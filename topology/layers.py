@@ -74,20 +74,20 @@ def extract_layers(graph: FeatureGraph, fold_edges: frozenset[int]) -> tuple[Lay
         # Widest pair first: a corner's outermost edges bound the layer it is lowest in.
         pairs = sorted(itertools.combinations(range(len(ups)), 2), key=lambda ij: ij[0] - ij[1])
         for i, j in pairs:
-            layer = _close(graph, corner, ups[i], ups[j], budget, widest=True)
+            layer = _close(graph, corner, ups[i], ups[j], budget, _used(layers), widest=True)
             if layer is not None:
                 _take(layers, layer, budget)
                 break
     # An edge rising from a corner between that layer's two leaves a nearer layer lying on
     # it, with the same lower corner: closed by that edge and its neighbour, innermost.
     for corner in order:
-        used = {k for layer in layers for k in layer.links}
+        used = _used(layers)
         ups = _ups(graph, corner)
         for k, (link, _) in enumerate(ups):
             if link in used or not 0 < k < len(ups) - 1:
                 continue
             closed = [
-                _close(graph, corner, ups[min(k, m)], ups[max(k, m)], budget, widest=False)
+                _close(graph, corner, ups[min(k, m)], ups[max(k, m)], budget, used, widest=False)
                 for m in (k - 1, k + 1)
             ]
             found = [c for c in closed if c is not None]
@@ -178,6 +178,10 @@ def _folded_piece(
         for p in pieces
         if any(graph.links[x].edge in fold_edges for x in p[1][: len(p[1]) - len(closing)])
     ]
+    if len(folded) == 2:
+        # The layer's other side is a fold too (its edge folded behind): the strip is
+        # the piece that keeps the layer's lower corner, which it shares.
+        folded = [p for p in folded if layer.lower in p[0]]
     if len(folded) != 1:
         return None
     nodes, links = folded[0]
@@ -210,6 +214,7 @@ def _close(
     left: tuple[int, int],
     right: tuple[int, int],
     budget: list[int],
+    used: set[int],
     widest: bool,
 ) -> Layer | None:
     """The layer above ``corner`` between two of its edges, if the edges close one.
@@ -220,7 +225,7 @@ def _close(
     close, the widest is the layer: its outline is outermost, and the edges of
     nearer layers lie inside it.
     """
-    best: tuple[float, list[int], list[int]] | None = None
+    best: tuple[tuple[float, int], list[int], list[int]] | None = None
     rights = [
         (nodes, links, set(nodes[:-1])) for nodes, links in _sides(graph, corner, right, budget)
     ]
@@ -243,13 +248,19 @@ def _close(
                 continue
             if any(budget[n] <= 0 for n in nodes):
                 continue
-            area = _area(graph, nodes) * (1.0 if widest else -1.0)
+            # Two edges between the same junctions (a flap's border over the side of the
+            # layer behind): each layer keeps its own, so the later takes the edge unused.
+            area = (_area(graph, nodes) * (1.0 if widest else -1.0), -len(used.intersection(links)))
             if (best is None or area > best[0]) and _convex(graph, nodes):
                 best = (area, nodes, links)
     if best is None:
         return None
     _, nodes, links = best
     return Layer(nodes=tuple(nodes), links=tuple(links), shape=_shape(graph, nodes))
+
+
+def _used(layers: list[Layer]) -> set[int]:
+    return {k for layer in layers for k in layer.links}
 
 
 def _sides(

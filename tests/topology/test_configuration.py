@@ -73,7 +73,7 @@ def test_a_side_passing_behind_a_flaps_corner_bounds_its_layer_behind_it(
     against the flap's borders. The layer beneath closes across the gap, behind the flap;
     round the flap's corner, it used that corner up and the flap closed no layer."""
     simulated = layered_frame(config, seed)
-    analysis = _analysed_from_truth(config, simulated)
+    analysis = analysed_from_truth(config, simulated)
     behind = set(analysis.graph.behind)
     assert behind & set(analysis.layers[analysis.diagonal_layer].links)
     assert len(analysis.layers) == len(simulated.truth.layers) == 2
@@ -89,11 +89,11 @@ def test_a_flaps_border_a_little_off_a_side_is_still_that_side(
     its folding axis, the flap's border lands 4 to 9 cm off that side here, beyond the 5%
     of the diagonal allowed an edge on the outline; a border may lie twice as far."""
     simulated = layered_frame(config, seed)
-    analysis = _analysed_from_truth(config, simulated)
+    analysis = analysed_from_truth(config, simulated)
     assert configuration_correct(analysis, simulated.truth)
 
 
-def _analysed_from_truth(config: CellConfig, simulated: SimulatedFrame) -> Analysis:
+def analysed_from_truth(config: CellConfig, simulated: SimulatedFrame) -> Analysis:
     """The frame analysed from the generator's true features, as the benchmark does."""
     frame = simulated.frame
     pixel, point = grasp_from_cell(config, frame.camera_in_base)
