@@ -342,7 +342,11 @@ def _options(problem: _Problem, layer: int, placed: dict[int, Placement]) -> lis
     links = set(problem.layers[layer].links)
     options: list[Placement] = []
     for other, placement in placed.items():
-        for link in links & set(problem.layers[other].links):
+        common = links & set(problem.layers[other].links)
+        folds = {k for k in common if problem.graph.links[k].edge in problem.fold_edges}
+        # An outline is the towel's border: where two layers share a fold as well, the fold
+        # is their axis; where they meet along an outline only, see _behind_folds.
+        for link in sorted(folds or common):
             a, b = (
                 problem.plane[problem.graph.links[link].upper],
                 problem.plane[problem.graph.links[link].lower],
@@ -352,6 +356,8 @@ def _options(problem: _Problem, layer: int, placed: dict[int, Placement]) -> lis
             options.append(_place(problem, layer, folded, "folding_axis", other))
             if not _same_side(problem, layer, other, a, b):
                 options.append(_place(problem, layer, placement.to_towel, "continues", other))
+        if common and not folds:
+            options.extend(_behind_folds(problem, layer, other, placement))
     if options:
         return _distinct(options)
     base = placed[problem.diagonal].to_towel
@@ -364,6 +370,27 @@ def _options(problem: _Problem, layer: int, placed: dict[int, Placement]) -> lis
             *_attachments(problem, layer, placed),
         ]
     )
+
+
+def _behind_folds(
+    problem: _Problem, layer: int, other: int, placement: Placement
+) -> list[Placement]:
+    """Placements for a layer that meets a placed one along an outline only: a sheet seen
+    past the placed layer's border (a flap folded behind it, showing beyond its side),
+    which is joined to it not there but at one of its folds, folded over it. The rules'
+    own two (folded over the outline, or running on across it) stay, for the outline
+    perception called so that is a fold."""
+    found = []
+    for link in problem.layers[other].links:
+        if problem.graph.links[link].edge not in problem.fold_edges:
+            continue
+        a, b = (
+            problem.plane[problem.graph.links[link].upper],
+            problem.plane[problem.graph.links[link].lower],
+        )
+        folded = placement.to_towel @ _reflection(a, b)
+        found.append(_place(problem, layer, folded, "folding_axis", other))
+    return found
 
 
 def _attachments(problem: _Problem, layer: int, placed: dict[int, Placement]) -> list[Placement]:

@@ -100,3 +100,28 @@ def analysed_from_truth(config: CellConfig, simulated: SimulatedFrame) -> Analys
     size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
     features = truth_features(simulated.truth, pixel, point, size)
     return analyse(features, gravity_in_camera(frame))
+
+
+@pytest.mark.parametrize("seed", [2737, 2798, 4664, 4676])
+def test_a_flap_folded_behind_showing_past_a_side_is_folded_over_the_fold(
+    config: CellConfig, seed: int
+) -> None:
+    """Layered frames with true features: a flap folded behind pokes out past a side of
+    the layer in front, so the two layers meet along that side, an outline. An outline is
+    no folding axis: the flap is joined to the front layer at the front layer's fold, and
+    is placed folded over that; folded over the side, its border came out as the side."""
+    simulated = layered_frame(config, seed)
+    analysis = analysed_from_truth(config, simulated)
+    assert len(analysis.layers) == 2
+    assert configuration_correct(analysis, simulated.truth)
+
+
+@pytest.mark.parametrize("seed", [2917, 4911])
+def test_layers_sharing_a_fold_and_an_outline_fold_over_the_fold(
+    config: CellConfig, seed: int
+) -> None:
+    """Two layers sharing a fold and an outline are folded over the fold: the outline is
+    the towel's border, no axis, and the placements it offered won here."""
+    simulated = layered_frame(config, seed)
+    analysis = analysed_from_truth(config, simulated)
+    assert configuration_correct(analysis, simulated.truth)
