@@ -140,6 +140,13 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
         upper, lower = (a, b) if heights[a] >= heights[b] else (b, a)
         behind[len(links)] = (e, f)
         links.append(Link(edge=HIDDEN, upper=upper, lower=lower))
+    # A top seen again beyond the nearer layer (just above) is not taken on to the grasp.
+    reappearing = {n for k in behind for n in (links[k].upper, links[k].lower)}
+    for node in _tops_behind(features, along, pixels):
+        if node not in reappearing and not any(
+            {node, grasp} == {link.upper, link.lower} for link in links
+        ):
+            links.append(Link(edge=HIDDEN, upper=grasp, lower=node))
     return FeatureGraph(
         pixels=pixels,
         points_camera_m=points,
@@ -147,6 +154,28 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
         links=tuple(links),
         behind=behind,
     )
+
+
+def _tops_behind(
+    features: TowelFeatures, along: list[list[tuple[float, int]]], pixels: FloatArray
+) -> list[int]:
+    """Nodes where an edge's top ends against the inside of another edge (a T-junction,
+    Fig. 3.b) and the edge, carried on, runs into the grasp point: a side of an upper
+    layer passing behind a nearer one on its way up to the fingers, like an edge whose top
+    meets nothing."""
+    orders = [[k for _, k in sorted(stops)] for stops in along]
+    inside = [set(order[1:-1]) for order in orders]
+    grasp = len(pixels) - 1
+    found = []
+    for e, order in enumerate(orders):
+        if len(order) < 2 or grasp in order:
+            continue
+        top = order[0]
+        if not any(top in inside[f] for f in range(len(orders)) if f != e):
+            continue
+        if _points_to_grasp(features.edges[e].pixels, [], pixels):
+            found.append(top)
+    return found
 
 
 def _passing_behind(
