@@ -645,8 +645,9 @@ def _finish(problem: _Problem, partial: _Partial, kept: list[Configuration]) -> 
 def _link_labels(
     problem: _Problem, size: tuple[float, float], placements: tuple[Placement, ...]
 ) -> tuple[str, ...]:
-    """Each link's side, or fold, from the first layer holding it: plain floats, since a
-    layer has three or four links and every complete configuration is labelled."""
+    """Each link's side, or fold, from the first layer holding it (outlines aside, below):
+    plain floats, since a layer has three or four links and every complete configuration
+    is labelled."""
     width, height = size
     tolerance = SIDE_TOLERANCE * problem.diagonal_m
     # Perception's fold or outline call counts, unless the geometry is beyond doubt.
@@ -657,7 +658,11 @@ def _link_labels(
         corners = placement.polygon.tolist()
         links = problem.layers[placement.layer].links
         for k, link_index in enumerate(links):
-            if labels[link_index]:
+            edge = problem.graph.links[link_index].edge
+            fold = edge in problem.fold_edges
+            # An outline is the towel's border: one that the first layer holding it put
+            # mid-towel (a flap's border over the layer behind) is a later layer's side.
+            if labels[link_index] and (labels[link_index] != FOLD or fold or edge == HIDDEN):
                 continue
             (x0, y0), (x1, y1) = corners[k], corners[(k + 1) % len(links)]
             distances = (
@@ -667,8 +672,6 @@ def _link_labels(
                 max(abs(y0 - height), abs(y1 - height)),
             )
             nearest = min(range(len(SIDES)), key=distances.__getitem__)
-            edge = problem.graph.links[link_index].edge
-            fold = edge in problem.fold_edges
             reach = BORDER_FACTOR * tolerance if edge in problem.border_edges else tolerance
             near = distances[nearest] <= (sure if fold else reach)
             labels[link_index] = SIDES[nearest] if near else FOLD

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import pytest
 from unfold_towel.configs.cell import CellConfig
+from unfold_towel.perception.features import EdgeKind
 from unfold_towel.robots.sim.layered import layered_frame
 from unfold_towel.robots.sim.truth import SimulatedFrame
 from unfold_towel.tasks.drawn_features import fan_features, flapped_features
@@ -13,7 +14,8 @@ from unfold_towel.tasks.infer import gravity_in_camera
 from unfold_towel.tasks.topology_bench import configuration_correct
 from unfold_towel.tasks.truth_features import truth_features
 from unfold_towel.topology.analysis import Analysis, analyse
-from unfold_towel.topology.configuration import CHOICES, KEEP
+from unfold_towel.topology.configuration import CHOICES, KEEP, SIDES
+from unfold_towel.topology.graph import HIDDEN
 
 from tests.topology.drawings import along, drawing, rectangle
 
@@ -124,4 +126,24 @@ def test_layers_sharing_a_fold_and_an_outline_fold_over_the_fold(
     the towel's border, no axis, and the placements it offered won here."""
     simulated = layered_frame(config, seed)
     analysis = analysed_from_truth(config, simulated)
+    assert configuration_correct(analysis, simulated.truth)
+
+
+@pytest.mark.parametrize("seed", [2327, 4198, 4282, 4398])
+def test_a_flaps_border_over_a_layer_behind_it_is_a_side(config: CellConfig, seed: int) -> None:
+    """A flap's border crossing a layer behind bounds both in the image, and the layer
+    behind, placed first, puts it mid-towel, where its own sheet runs on under the flap.
+    An outline is the towel's border, so it takes the side the flap puts it on."""
+    simulated = layered_frame(config, seed)
+    analysis = analysed_from_truth(config, simulated)
+    graph, best = analysis.graph, analysis.best
+    shared = [
+        k
+        for k, link in enumerate(graph.links)
+        if link.edge != HIDDEN
+        and analysis.features.edges[link.edge].kind is EdgeKind.OUTLINE
+        and sum(k in layer.links for layer in analysis.layers) > 1
+    ]
+    assert shared
+    assert all(best.link_labels[k] in SIDES for k in shared)
     assert configuration_correct(analysis, simulated.truth)
