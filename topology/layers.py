@@ -250,9 +250,9 @@ def _close(
                 continue
             # Two edges between the same junctions (a flap's border over the side of the
             # layer behind): each layer keeps its own, so the later takes the edge unused.
-            area = (_area(graph, nodes) * (1.0 if widest else -1.0), -len(used.intersection(links)))
-            if (best is None or area > best[0]) and _convex(graph, nodes):
-                best = (area, nodes, links)
+            rank = (_area(graph, nodes) * (1.0 if widest else -1.0), -len(used.intersection(links)))
+            if (best is None or rank > best[0]) and _convex(graph, nodes):
+                best = (rank, nodes, links)
     if best is None:
         return None
     _, nodes, links = best
