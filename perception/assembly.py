@@ -35,6 +35,9 @@ COLLINEAR_PX = 4.0
 SNAP_BESIDE_PX = 9.0
 """An end this close beside another edge may be carried on to meet it at a shallow angle."""
 FOLD_RAY_PX = 400.0
+RUN_ON_FACTOR = 2.0
+"""A silhouette edge's top this many grasp-zone rims from the grasp point may run on to it
+(1.5 to 3 gave the same frames on the development seeds)."""
 
 
 @dataclass(eq=False)
@@ -407,7 +410,28 @@ def _extend_to_grasp(
             )
             for j in junctions
         )
-        c.reaches_grasp = not top_is_corner
+        c.reaches_grasp = not top_is_corner or _silhouette_runs_on(c, chains, grasp_pixel, params)
+
+
+def _silhouette_runs_on(
+    c: Chain, chains: list[Chain], grasp_pixel: FloatArray, params: PerceptionParams
+) -> bool:
+    """A silhouette edge whose top, near the grasp point, is a corner of inner edges only:
+    a flap's tip just below the fingers. The silhouette runs on from there, and nothing
+    but this edge leads it to the grasp point."""
+    if not c.silhouette:
+        return False
+    if float(np.linalg.norm(c.upper - grasp_pixel)) > RUN_ON_FACTOR * (
+        params.grasp_zone_px + params.junction_radius_px
+    ):
+        return False
+    r = params.junction_radius_px
+    return not any(
+        o is not c
+        and o.silhouette
+        and min(np.linalg.norm(o.upper - c.upper), np.linalg.norm(o.lower - c.upper)) <= r
+        for o in chains
+    )
 
 
 def _mark_folds(chains: list[Chain]) -> None:

@@ -208,3 +208,29 @@ def test_missing_junction_two_silhouette_edges_short_of_one_corner_both_reach_it
     simulated = layered_frame(config, seed)
     score = score_frame(detect(simulated.frame), simulated.truth, 0.0)
     assert score.found_junctions == score.true_junctions
+
+
+@pytest.mark.parametrize("seed", [2740, 4046, 4182, 4738])
+def test_missing_edge_a_silhouette_from_a_flaps_tip_below_the_fingers_runs_on_to_them(
+    config: CellConfig, detect: Detect, seed: int
+) -> None:
+    """A flap folded over the front from just below the held corner: its fold, on the
+    silhouette, and its border start at its tip, 25 to 45 px under the grasp point. The
+    tip is a corner, yet the silhouette runs on from it to the fingers, and the fold is
+    the only edge that can take it there; stopped at the tip, the layer behind it closed
+    round nothing and was lost."""
+    simulated = layered_frame(config, seed)
+    features = detect(simulated.frame)
+    grasp = np.asarray(features.grasp_pixel)
+    tips = [
+        e
+        for e in features.edges
+        if e.silhouette
+        and 20.0 < float(np.linalg.norm(e.upper - grasp)) <= 48.0
+        and any(
+            not o.silhouette and float(np.linalg.norm(o.upper - e.upper)) <= 8.0
+            for o in features.edges
+        )
+    ]
+    assert tips
+    assert all(e.reaches_grasp for e in tips)
