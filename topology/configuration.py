@@ -126,7 +126,8 @@ class Configuration:
     cost: float
     indicators: dict[str, float] = field(default_factory=dict)
     link_labels: tuple[str, ...] = ()
-    """Per graph link: a side or "fold" ("" for links in no layer)."""
+    """Per graph link: a side or "fold" ("" for links in no layer, but for the border of a
+    strip too thin to be one, which doubles its fold)."""
 
     def polygon_m(self, layer: int, plane: FloatArray, layers: tuple[Layer, ...]) -> FloatArray:
         return self.placements[layer].apply(plane[list(layers[layer].nodes)])
@@ -654,6 +655,7 @@ def _link_labels(
     # A lone layer's rectangle is fitted to that layer, so its geometry checks nothing.
     sure = tolerance * (SURE_FRACTION if len(placements) > 1 else 0.0)
     labels = [""] * len(problem.graph.links)
+    fold_sides: dict[int, tuple[str, float]] = {}
     for placement in placements:
         corners = placement.polygon.tolist()
         links = problem.layers[placement.layer].links
@@ -675,7 +677,48 @@ def _link_labels(
             reach = BORDER_FACTOR * tolerance if edge in problem.border_edges else tolerance
             near = distances[nearest] <= (sure if fold else reach)
             labels[link_index] = SIDES[nearest] if near else FOLD
+            if fold:
+                fold_sides[link_index] = (SIDES[nearest], distances[nearest])
+    _label_thin_strips(problem, labels, fold_sides, tolerance)
     return tuple(labels)
+
+
+def _label_thin_strips(
+    problem: _Problem,
+    labels: list[str],
+    fold_sides: dict[int, tuple[str, float]],
+    tolerance: float,
+) -> None:
+    """A strip too thin for a layer of its own, folded over a fold: its free border, an
+    outline in no layer, doubles fold links between the same junctions all along, and
+    lies, unfolded, on the side they lie by (``fold_sides``: fold link -> nearest side
+    and how far its farther end is from it)."""
+    graph = problem.graph
+    by_edge: dict[int, list[int]] = {}
+    for k, link in enumerate(graph.links):
+        if link.edge != HIDDEN and link.edge not in problem.fold_edges:
+            by_edge.setdefault(link.edge, []).append(k)
+    for links in by_edge.values():
+        if any(labels[k] for k in links):
+            continue
+        beside = {
+            next(
+                (
+                    fold_sides[j][0]
+                    for j, other in graph.neighbours(graph.links[k].upper)
+                    if other == graph.links[k].lower
+                    and j in fold_sides
+                    and fold_sides[j][1] <= tolerance
+                ),
+                None,
+            )
+            for k in links
+        }
+        if len(beside) == 1:
+            (side,) = beside
+            if side is not None:
+                for k in links:
+                    labels[k] = side
 
 
 def _inclination_vote(problem: _Problem, labels: tuple[str, ...]) -> float:

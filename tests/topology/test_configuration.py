@@ -147,3 +147,32 @@ def test_a_flaps_border_over_a_layer_behind_it_is_a_side(config: CellConfig, see
     assert shared
     assert all(best.link_labels[k] in SIDES for k in shared)
     assert configuration_correct(analysis, simulated.truth)
+
+
+@pytest.mark.parametrize("seed", [4165, 4925])
+def test_a_strip_too_thin_for_a_layer_has_its_border_on_the_side_by_its_fold(
+    config: CellConfig, seed: int
+) -> None:
+    """A strip a few pixels wide folded along a side: its fold and its free border join the
+    same two junctions, and no layer closes between them. The border, an outline, lies
+    on the side the fold lies by; left unlabelled, the fold beside it stood for it."""
+    simulated = layered_frame(config, seed)
+    analysis = analysed_from_truth(config, simulated)
+    graph, best = analysis.graph, analysis.best
+    in_layers = {k for layer in analysis.layers for k in layer.links}
+    doubled = [
+        k
+        for k, link in enumerate(graph.links)
+        if k not in in_layers
+        and link.edge != HIDDEN
+        and analysis.features.edges[link.edge].kind is EdgeKind.OUTLINE
+        and any(
+            other == link.lower
+            and analysis.features.edges[graph.links[j].edge].kind is EdgeKind.FOLD
+            for j, other in graph.neighbours(link.upper)
+            if graph.links[j].edge != HIDDEN
+        )
+    ]
+    assert doubled
+    assert all(best.link_labels[k] in SIDES for k in doubled)
+    assert configuration_correct(analysis, simulated.truth)
