@@ -7,17 +7,14 @@ import pytest
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.perception.features import EdgeKind
 from unfold_towel.robots.sim.layered import layered_frame
-from unfold_towel.robots.sim.truth import SimulatedFrame
 from unfold_towel.tasks.drawn_features import fan_features, flapped_features
-from unfold_towel.tasks.hold import grasp_from_cell
-from unfold_towel.tasks.infer import gravity_in_camera
 from unfold_towel.tasks.topology_bench import configuration_correct
-from unfold_towel.tasks.truth_features import truth_features
-from unfold_towel.topology.analysis import Analysis, analyse
+from unfold_towel.topology.analysis import analyse
 from unfold_towel.topology.configuration import CHOICES, KEEP, SIDES
 from unfold_towel.topology.graph import HIDDEN
 
 from tests.topology.drawings import along, drawing, rectangle
+from tests.topology.layered import analysed_from_truth
 
 
 def test_a_lone_layer_keeps_the_fold_perception_saw_on_its_outline() -> None:
@@ -93,15 +90,6 @@ def test_a_flaps_border_a_little_off_a_side_is_still_that_side(
     simulated = layered_frame(config, seed)
     analysis = analysed_from_truth(config, simulated)
     assert configuration_correct(analysis, simulated.truth)
-
-
-def analysed_from_truth(config: CellConfig, simulated: SimulatedFrame) -> Analysis:
-    """The frame analysed from the generator's true features, as the benchmark does."""
-    frame = simulated.frame
-    pixel, point = grasp_from_cell(config, frame.camera_in_base)
-    size = (frame.intrinsics.width_in_pixels, frame.intrinsics.height_in_pixels)
-    features = truth_features(simulated.truth, pixel, point, size)
-    return analyse(features, gravity_in_camera(frame))
 
 
 @pytest.mark.parametrize("seed", [2737, 2798, 4664, 4676])

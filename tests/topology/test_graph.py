@@ -8,7 +8,7 @@ from unfold_towel.robots.sim.layered import layered_frame
 from unfold_towel.tasks.topology_bench import configuration_correct
 from unfold_towel.topology.graph import HIDDEN
 
-from tests.topology.test_configuration import analysed_from_truth
+from tests.topology.layered import analysed_from_truth
 
 
 @pytest.mark.parametrize("seed", [4445, 4502])

@@ -7,7 +7,7 @@ from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.layered import layered_frame
 from unfold_towel.tasks.topology_bench import configuration_correct
 
-from tests.topology.test_configuration import analysed_from_truth
+from tests.topology.layered import analysed_from_truth
 
 
 @pytest.mark.parametrize("seed", [2150, 2293, 4639])
