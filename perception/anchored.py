@@ -152,7 +152,7 @@ def bridges(
     for segment in [s for s in segments if not s.silhouette]:
         for tip in (segment.start, segment.end):
             for corner in corners:
-                length = float(np.linalg.norm(corner - tip))
+                length = max(float(np.linalg.norm(corner - tip)), 1e-9)
                 if not (params.min_edge_px <= length <= MAX_BRIDGE_PX):
                     continue
                 d = (corner - tip) / length
@@ -172,7 +172,7 @@ def _bridge(
     """The border from tip to corner, refitted to its ridge pixels when they follow it
     better: a tip and a corner each lie a few pixels off where the border really ends."""
     start, end, support = tip, corner, _support(evidence, tip, corner)
-    length = float(np.linalg.norm(corner - tip))
+    length = max(float(np.linalg.norm(corner - tip)), 1e-9)
     refined = _refine(evidence, tip, corner)
     if refined is not None:
         # The ridge pixels stop short of a corner on the silhouette, where steps are not

@@ -157,6 +157,10 @@ class _Problem:
     """Area two placements share on the towel, by their keys."""
     lengths: list[float] = field(default_factory=list)
     """Per graph link, its length in the hang plane."""
+    strip_borders: tuple[tuple[tuple[int, ...], tuple[tuple[int, ...], ...]], ...] = ()
+    """Outline edges whose every link doubles fold links between the same two junctions:
+    (the edge's links, per link the fold links it doubles). Graph geometry, the same in
+    every configuration; see _label_thin_strips."""
 
 
 def _place(
@@ -205,6 +209,7 @@ def enumerate_configurations(
         corner_at_lowest=_square_outline_corner(graph, layers[diagonal], features),
         expanded=[0],
     )
+    problem = replace(problem, strip_borders=_strip_borders(problem))
     kept: list[Configuration] = []
     alpha = _alpha(problem)
     complete = True
@@ -683,6 +688,29 @@ def _link_labels(
     return tuple(labels)
 
 
+def _strip_borders(
+    problem: _Problem,
+) -> tuple[tuple[tuple[int, ...], tuple[tuple[int, ...], ...]], ...]:
+    graph = problem.graph
+    by_edge: dict[int, list[int]] = {}
+    for k, link in enumerate(graph.links):
+        if link.edge != HIDDEN and link.edge not in problem.fold_edges:
+            by_edge.setdefault(link.edge, []).append(k)
+    found = []
+    for links in by_edge.values():
+        doubles = tuple(
+            tuple(
+                j
+                for j, other in graph.neighbours(graph.links[k].upper)
+                if other == graph.links[k].lower and graph.links[j].edge in problem.fold_edges
+            )
+            for k in links
+        )
+        if all(doubles):
+            found.append((tuple(links), doubles))
+    return tuple(found)
+
+
 def _label_thin_strips(
     problem: _Problem,
     labels: list[str],
@@ -693,26 +721,19 @@ def _label_thin_strips(
     outline in no layer, doubles fold links between the same junctions all along, and
     lies, unfolded, on the side they lie by (``fold_sides``: fold link -> nearest side
     and how far its farther end is from it)."""
-    graph = problem.graph
-    by_edge: dict[int, list[int]] = {}
-    for k, link in enumerate(graph.links):
-        if link.edge != HIDDEN and link.edge not in problem.fold_edges:
-            by_edge.setdefault(link.edge, []).append(k)
-    for links in by_edge.values():
+    for links, doubles in problem.strip_borders:
         if any(labels[k] for k in links):
             continue
         beside = {
             next(
                 (
                     fold_sides[j][0]
-                    for j, other in graph.neighbours(graph.links[k].upper)
-                    if other == graph.links[k].lower
-                    and j in fold_sides
-                    and fold_sides[j][1] <= tolerance
+                    for j in folds
+                    if j in fold_sides and fold_sides[j][1] <= tolerance
                 ),
                 None,
             )
-            for k in links
+            for folds in doubles
         }
         if len(beside) == 1:
             (side,) = beside

@@ -118,9 +118,10 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
     down = np.asarray(gravity_camera, dtype=np.float64)
     down = down / np.linalg.norm(down)
     heights = -(points - grasp_point) @ down
+    # Each edge's nodes from its upper end down.
+    orders = [[k for _, k in sorted(stops)] for stops in along]
     links: list[Link] = []
-    for e, stops in enumerate(along):
-        nodes = [k for _, k in sorted(stops)]
+    for e, nodes in enumerate(orders):
         for a, b in itertools.pairwise(nodes):
             if a == b or np.linalg.norm(pixels[a] - pixels[b]) < SAME_NODE_PX:
                 continue
@@ -134,7 +135,7 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
         if sum(node in (link.upper, link.lower) for link in links) == 1:
             links.append(Link(edge=HIDDEN, upper=grasp, lower=node))
     behind = {}
-    for a, b, e, f in _passing_behind(features, along, pixels):
+    for a, b, e, f in _passing_behind(features, orders, pixels):
         if any({a, b} == {link.upper, link.lower} for link in links):
             continue
         upper, lower = (a, b) if heights[a] >= heights[b] else (b, a)
@@ -142,7 +143,7 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
         links.append(Link(edge=HIDDEN, upper=upper, lower=lower))
     # A top seen again beyond the nearer layer (just above) is not taken on to the grasp.
     reappearing = {n for k in behind for n in (links[k].upper, links[k].lower)}
-    for node in _tops_behind(features, along, pixels):
+    for node in _tops_behind(features, orders, pixels):
         if node not in reappearing and not any(
             {node, grasp} == {link.upper, link.lower} for link in links
         ):
@@ -156,14 +157,11 @@ def build_graph(features: TowelFeatures, gravity_camera: FloatArray) -> FeatureG
     )
 
 
-def _tops_behind(
-    features: TowelFeatures, along: list[list[tuple[float, int]]], pixels: FloatArray
-) -> list[int]:
+def _tops_behind(features: TowelFeatures, orders: list[list[int]], pixels: FloatArray) -> list[int]:
     """Nodes where an edge's top ends against the inside of another edge (a T-junction,
     Fig. 3.b) and the edge, carried on, runs into the grasp point: a side of an upper
     layer passing behind a nearer one on its way up to the fingers, like an edge whose top
     meets nothing."""
-    orders = [[k for _, k in sorted(stops)] for stops in along]
     inside = [set(order[1:-1]) for order in orders]
     grasp = len(pixels) - 1
     found = []
@@ -179,13 +177,12 @@ def _tops_behind(
 
 
 def _passing_behind(
-    features: TowelFeatures, along: list[list[tuple[float, int]]], pixels: FloatArray
+    features: TowelFeatures, orders: list[list[int]], pixels: FloatArray
 ) -> list[tuple[int, int, int, int]]:
     """(node, node, edge, edge): a straight side seen in two pieces, each ending against
     an edge of a nearer layer (a T-junction, Fig. 3.b) and facing the other. The side runs
     on behind that layer, so the layer the side bounds closes across the gap, not round
     the nearer layer's corner."""
-    orders = [[k for _, k in sorted(stops)] for stops in along]
     inside = [set(order[1:-1]) for order in orders]
     stems = []
     for e, order in enumerate(orders):

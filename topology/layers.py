@@ -73,8 +73,9 @@ def extract_layers(graph: FeatureGraph, fold_edges: frozenset[int]) -> tuple[Lay
             continue
         # Widest pair first: a corner's outermost edges bound the layer it is lowest in.
         pairs = sorted(itertools.combinations(range(len(ups)), 2), key=lambda ij: ij[0] - ij[1])
+        used = _used(layers)
         for i, j in pairs:
-            layer = _close(graph, corner, ups[i], ups[j], budget, _used(layers), widest=True)
+            layer = _close(graph, corner, ups[i], ups[j], budget, used, widest=True)
             if layer is not None:
                 _take(layers, layer, budget)
                 break
