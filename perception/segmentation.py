@@ -106,30 +106,33 @@ def segment_towel(
         SEED_WINDOW_PX // COARSE_STEP,
     )
     coarse_seed = coarse_seed[coarse_seed > 0]
-    if coarse_seed.size == 0:
-        raise PerceptionError(
-            f"no towel in view: nothing hangs below the grasp pixel ({gu:.0f}, {gv:.0f})"
+    box = (slice(0, h), slice(0, w))
+    if coarse_seed.size:
+        # The box must hold every piece the fine pass may join across shadows: sampled
+        # every fourth pixel, a fold's shadow or depth step cuts the towel more often.
+        coarse_towel = _across_shadows(
+            coarse_labels,
+            coarse_sizes,
+            int(np.bincount(coarse_seed).argmax()),
+            depth[::COARSE_STEP, ::COARSE_STEP],
+            gap_px=SHADOW_GAP_PX // COARSE_STEP + 1,
+            min_piece_px=max(SHADOW_MIN_PIECE_PX // COARSE_STEP**2, 2),
         )
-    # The box must hold every piece the fine pass may join across shadows: sampled every
-    # fourth pixel, a fold's shadow or depth step cuts the towel more often, not less.
-    coarse_towel = _across_shadows(
-        coarse_labels,
-        coarse_sizes,
-        int(np.bincount(coarse_seed).argmax()),
-        depth[::COARSE_STEP, ::COARSE_STEP],
-        gap_px=SHADOW_GAP_PX // COARSE_STEP + 1,
-        min_piece_px=max(SHADOW_MIN_PIECE_PX // COARSE_STEP**2, 2),
-    )
-    rows, cols = np.nonzero(coarse_towel)
-    margin = COARSE_STEP + ROI_MARGIN_PX
-    v0 = max(int(rows.min()) * COARSE_STEP - margin, 0)
-    v1 = min(int(rows.max()) * COARSE_STEP + margin + 1, h)
-    u0 = max(int(cols.min()) * COARSE_STEP - margin, 0)
-    u1 = min(int(cols.max()) * COARSE_STEP + margin + 1, w)
-    v0 = min(v0, max(int(gv) - margin, 0))  # keep the gripper in the box
-    box = (slice(v0, v1), slice(u0, u1))
+        # A towel seen edge-on, a few pixels wide, falls apart at every fourth pixel
+        # into crumbs: then the fine pass searches the whole frame instead.
+        if coarse_towel.sum() * COARSE_STEP**2 >= params.min_towel_pixels:
+            rows, cols = np.nonzero(coarse_towel)
+            margin = COARSE_STEP + ROI_MARGIN_PX
+            v0 = max(int(rows.min()) * COARSE_STEP - margin, 0)
+            v1 = min(int(rows.max()) * COARSE_STEP + margin + 1, h)
+            u0 = max(int(cols.min()) * COARSE_STEP - margin, 0)
+            u1 = min(int(cols.max()) * COARSE_STEP + margin + 1, w)
+            v0 = min(v0, max(int(gv) - margin, 0))  # keep the gripper in the box
+            box = (slice(v0, v1), slice(u0, u1))
     labels, holder_box, sizes = _components(depth, grasp, down_camera, params, k, 1, box)
-    seed = _seed_window(labels, gu - u0, gv - v0, down_camera, reach, SEED_WINDOW_PX)
+    seed = _seed_window(
+        labels, gu - box[1].start, gv - box[0].start, down_camera, reach, SEED_WINDOW_PX
+    )
     seed = seed[seed > 0]
     if seed.size == 0:
         raise PerceptionError(
@@ -206,13 +209,10 @@ def _components(
     down = down_camera.astype(np.float32)
     ray_down = xs * down[0] + ys * down[1] + down[2]
     below = ray_down * depth - np.float32(grasp @ down_camera)
-    near_grasp = depth > 0
-    if box is None:
-        # Only the coarse pass needs the reach: the fine box already holds just the towel.
-        ray_sq = xs * xs + ys * ys + np.float32(1.0)
-        ray_grasp = xs * np.float32(grasp[0]) + ys * np.float32(grasp[1]) + np.float32(grasp[2])
-        distance_sq = (ray_sq * depth - 2 * ray_grasp) * depth + np.float32(grasp @ grasp)
-        near_grasp &= distance_sq <= np.float32(params.max_reach_m**2)
+    ray_sq = xs * xs + ys * ys + np.float32(1.0)
+    ray_grasp = xs * np.float32(grasp[0]) + ys * np.float32(grasp[1]) + np.float32(grasp[2])
+    distance_sq = (ray_sq * depth - 2 * ray_grasp) * depth + np.float32(grasp @ grasp)
+    near_grasp = (depth > 0) & (distance_sq <= np.float32(params.max_reach_m**2))
     holder = near_grasp & (below < np.float32(params.gripper_clearance_m))
     candidate = near_grasp & ~holder & ~_far_side_of_jumps(depth, params.surface_jump_m)
     _, labels, stats, _ = cv2.connectedComponentsWithStats(

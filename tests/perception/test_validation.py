@@ -79,14 +79,7 @@ def test_a_towel_hanging_beside_the_fingertips_is_found(config: CellConfig) -> N
     straight below the fingertips; the towel hangs a few centimetres beside them. The
     grasp pixel and point are the TCP's through forward kinematics, as the task gives
     them. Depth was saved in millimetres."""
-    png = Path(__file__).parent / "data" / "tilted_hold_depth_mm.png"
-    millimetres = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
-    assert millimetres is not None, f"cannot read {png}"
-    depth = millimetres.astype(np.float32) / 1000.0
-    camera = config.camera
-    frame = DepthFrame(
-        depth, camera.camera_info.intrinsics, camera.pose_in_base.matrix, camera.frame_id, 0.0
-    )
+    frame = _saved_frame(config, "tilted_hold_depth_mm.png")
     grasp, point = (282.67, 92.38), np.array([-0.1001, -0.3999, 1.5501])
     towel = segment_towel(frame, grasp, point, PerceptionParams()).mask
     rows, cols = np.nonzero(towel)
@@ -94,3 +87,33 @@ def test_a_towel_hanging_beside_the_fingertips_is_found(config: CellConfig) -> N
     assert rows.min() < grasp[1] + 20
     assert cols.mean() < grasp[0]
     assert detect_features(frame, grasp, point).edges
+
+
+def test_a_towel_seen_edge_on_is_found_whole(config: CellConfig) -> None:
+    """A simulated frame (`unfold-towel --config configs/robot.yaml --seed 2009 --report
+    DIR`, step 1): a small towel hangs edge-on to the camera, about 35 pixels wide, and
+    sampled at every fourth pixel it falls apart at its depth steps into crumbs; the
+    crumb below the fingertips alone (221 pixels) was taken for the towel and the run
+    aborted as 'no towel in view'."""
+    frame = _saved_frame(config, "edge_on_hold_depth_mm.png")
+    grasp, point = (319.51, 92.34), np.array([0.0, -0.39997, 1.55002])
+    towel = segment_towel(frame, grasp, point, PerceptionParams()).mask
+    rows, _ = np.nonzero(towel)
+    assert towel.sum() > 3000
+    assert rows.max() > 250  # down to the towel's lowest point, not the crumb at its top
+    assert detect_features(frame, grasp, point).edges
+
+
+def _saved_frame(config: CellConfig, name: str) -> DepthFrame:
+    """A frame of the default camera saved as 16-bit millimetres under data/."""
+    png = Path(__file__).parent / "data" / name
+    millimetres = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
+    assert millimetres is not None, f"cannot read {png}"
+    camera = config.camera
+    return DepthFrame(
+        millimetres.astype(np.float32) / 1000.0,
+        camera.camera_info.intrinsics,
+        camera.pose_in_base.matrix,
+        camera.frame_id,
+        0.0,
+    )
