@@ -29,6 +29,8 @@ from unfold_towel.errors import HardwareError, PerceptionError, SafetyError, Top
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, transform_points, view_axes
 from unfold_towel.perception.corners import CornerCandidate
+from unfold_towel.perception.motion import moved_fraction, towel_mask
+from unfold_towel.perception.segmentation import BoolImage
 from unfold_towel.robots.interface import Cell, Motion, MotionStatus
 from unfold_towel.tasks.approach import approach_directions
 from unfold_towel.tasks.hold import tcp_in_camera
@@ -65,6 +67,15 @@ TRIED_WITHIN_M = 0.05
 """A candidate this close to a point already grasped and let go, relative to the holder,
 is that point again: released, the towel falls back into much the same hang."""
 COMPUTE_TIMEOUT_S = 60.0
+STILL_INTERVAL_S = 0.5
+"""Between the two frames that tell whether the towel still moves."""
+STILL_FRACTION = 0.05
+"""At most this share of the towel's pixels may change between them: a towel at rest
+changes 1-2% (the sensor's noise along its outline); one creeping a centimetre in the
+interval, 15% or more."""
+STILL_WAIT_S = 10.0
+"""Looking for a still towel no longer than this: a towel that never comes to rest is
+grasped as it is."""
 EXIT_UNFOLDED, EXIT_NOT_UNFOLDED, EXIT_FAULT = 0, 1, 3
 
 
@@ -129,6 +140,10 @@ class UnfoldTask:
         self._tried: list[FloatArray] = []
         """Where the free gripper grasped and let go in the unfolding phase, as offsets
         from the holder's TCP: the next steps try other points first."""
+        self._reference: tuple[DepthFrame, BoolImage] | None = None
+        """The last frame and its towel since anything was commanded, to tell from the
+        next whether the towel still moves."""
+        self._looking_since = 0.0
 
     # --- the loop ------------------------------------------------------------------
 
@@ -266,6 +281,7 @@ class UnfoldTask:
         for observer in self.observers:
             observer.commanding(arm, trajectory, what)
         self._commanded = True
+        self._reference = None
         self._motion = self.cell.arms[arm].execute(trajectory)
         self._deadline = trajectory.duration_s
         if what == "return":
@@ -276,6 +292,7 @@ class UnfoldTask:
     def _grip(self, arm: ArmName, close: bool) -> None:
         gripper = self.cell.grippers[arm]
         self._commanded = True
+        self._reference = None
         self._motion = gripper.close() if close else gripper.open()
 
     def _capture_frame(self, retry: State) -> DepthFrame | tuple[State, str]:
@@ -311,8 +328,42 @@ class UnfoldTask:
         frame = self._capture_frame(State.CAPTURE)
         if not isinstance(frame, DepthFrame):
             return frame
+        waiting = self._unsettled(frame)
+        if waiting is not None:
+            self._settle_until = self.cell.clock.now() + STILL_INTERVAL_S
+            # The first frame only starts looking; a towel seen moving is logged.
+            return (State.CAPTURE, waiting) if waiting else None
         self.steps.append(StepRecord(len(self.steps) + 1, self.phase, frame=frame))
         return State.INFER, f"frame at t = {frame.stamp_s:.2f} s"
+
+    def _unsettled(self, frame: DepthFrame) -> str | None:
+        """None when the towel has come to rest by this frame, as far as frames can tell:
+        it changed little since the last one; or nothing can be told (no towel in view,
+        which inference reports, or looking has taken STILL_WAIT_S). Else why to look
+        again STILL_INTERVAL_S later, "" for the first look since a command (or since
+        the start: a towel just handed to the cell may still swing)."""
+        now = self.cell.clock.now()
+        mask = towel_mask(frame, *self._grasp_in_view(frame))
+        reference, self._reference = self._reference, None
+        if mask is None:
+            return None
+        self._reference = (frame, mask)
+        if reference is None:
+            self._looking_since = now
+            return ""
+        fraction = moved_fraction(*reference, frame, mask)
+        if fraction <= STILL_FRACTION or now - self._looking_since > STILL_WAIT_S:
+            return None
+        return (
+            f"the towel still moves: {fraction:.0%} of it changed in "
+            f"{frame.stamp_s - reference[0].stamp_s:.1f} s; looking again"
+        )
+
+    def _grasp_in_view(self, frame: DepthFrame) -> tuple[tuple[float, float], FloatArray]:
+        """The holder's TCP in the frame, from forward kinematics: pixel and optical point."""
+        holder_tcp = self.model.tcp_pose(self._q_cell(), self.holder)
+        pixel, point = tcp_in_camera(holder_tcp, frame.camera_in_base, frame.intrinsics)
+        return (float(pixel[0]), float(pixel[1])), point
 
     def _capture_failed(self, why: str, retry: State = State.CAPTURE) -> tuple[State, str]:
         self.capture_failures += 1
@@ -328,9 +379,7 @@ class UnfoldTask:
         step = self.steps[-1]
         assert step.frame is not None
         frame = step.frame
-        holder_tcp = self.model.tcp_pose(self._q_cell(), self.holder)
-        pixel, point = tcp_in_camera(holder_tcp, frame.camera_in_base, frame.intrinsics)
-        grasp_pixel = (float(pixel[0]), float(pixel[1]))
+        grasp_pixel, point = self._grasp_in_view(frame)
         step.grasp_pixel, step.grasp_point = grasp_pixel, point
         try:
             if self.phase == "acquire":

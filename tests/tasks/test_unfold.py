@@ -296,3 +296,54 @@ def test_the_regrasp_limit_ends_the_run_not_unfolded_or_unfolded(
     assert outcome.regrasps == 0
     assert outcome.exit_code == (0 if outcome.state is State.DONE else 1)
     assert world.holding("left")
+
+
+class _ClothAtGrasps(TaskObserver):
+    """Ground truth: for each grasp, how far the cloth nearest the grasp point moved
+    between the frame it was planned on and the fingers closing."""
+
+    def __init__(self) -> None:
+        self.world: SimWorld | None = None
+        self.at_frame = np.zeros((0, 3))
+        self.target: np.ndarray | None = None
+        self.moved_m: list[float] = []
+        self.reasons: list[str] = []
+
+    def captured(self, frame: DepthFrame) -> None:
+        assert self.world is not None
+        self.at_frame = self.world.cloth.vertices().copy()
+
+    def planned(self, step: StepRecord) -> None:
+        assert step.plan is not None
+        self.target = np.asarray(step.plan.waypoint("grasp").pose.position_in_base)
+
+    def transition(self, transition: Transition) -> None:
+        self.reasons.append(transition.reason)
+        if transition.target is State.CLOSE and self.world is not None:
+            assert self.target is not None
+            nearest = int(np.argmin(np.linalg.norm(self.at_frame - self.target, axis=1)))
+            now = self.world.cloth.vertices()[nearest]
+            self.moved_m.append(float(np.linalg.norm(now - self.at_frame[nearest])))
+
+
+def test_a_swinging_towel_is_grasped_only_once_it_has_come_to_rest(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """The towel is handed to the cell swung out and let go. No frame is planned on until
+    the next one, half a second later, agrees with it, so the cloth the grasp was planned
+    on is still there when the fingers close. (Planned on the first frame, the cloth
+    nearest the grasp point had swung back 9 cm by then.)"""
+    spy = _ClothAtGrasps()
+
+    def swinging(world: SimWorld) -> None:
+        spy.world = world
+        # Swung out 17 degrees about the gripper and let go.
+        top = world.cloth.gripper_pose("left")[:3, 3]
+        c, s = np.cos(0.3), np.sin(0.3)
+        swing = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+        world.cloth.set_vertices(top + (world.cloth.vertices() - top) @ swing.T)
+
+    outcome, _ = run_scenario(config, planner, observers=[spy], on_world=swinging)
+    assert any("the towel still moves" in reason for reason in spy.reasons), _path(outcome)
+    assert spy.moved_m, _path(outcome)
+    assert spy.moved_m[0] < 0.01, spy.moved_m
