@@ -304,6 +304,20 @@ def taut(along_n: float, down_n: float, past_estimate: bool) -> bool:
     return along_n >= max(TAUT_MIN_N, TAUT_RATIO * abs(down_n))
 
 
+def fold_only_at_holder(check: SpreadCheck) -> bool:
+    """The towel hangs spread but for a fold from the holder: the holder pinched more
+    cloth than its corner, which no regrasp by the free arm undoes. The holder lets go
+    instead, so the fold falls open and the towel hangs from the corner the free
+    gripper took, cleanly; unfolding goes on from there. Anything else wrong with the
+    spread (a V, a slant, cloth beyond a gripper) says the free gripper holds no
+    corner, and then letting go of the held one would lose it."""
+    return (
+        check.spread_but_for_folds
+        and check.inner is not None
+        and check.inner.from_holder_m > FOLD_M >= check.inner.from_free_m
+    )
+
+
 def check_spread(
     frame: DepthFrame,
     holder_tcp: HomogeneousMatrix,

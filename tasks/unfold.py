@@ -39,10 +39,9 @@ from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.spread import (
-    FOLD_M,
-    SpreadCheck,
     TautWatch,
     check_spread,
+    fold_only_at_holder,
     plan_spread,
     plan_stretch,
     shortest_side,
@@ -832,7 +831,7 @@ class UnfoldTask:
         if self.strategy is Strategy.LOWEST_POINT:
             self._grip(self.holder, close=False)
             return State.HANDOVER, f"{step.outcome}; {self.holder} lets go, {self.free} holds"
-        if self._fold_at_holder(check):
+        if fold_only_at_holder(check):
             self._grip(self.holder, close=False)
             return State.HANDOVER, (
                 f"{step.outcome}; a fold hangs from the {self.holder} gripper: it lets go, "
@@ -841,19 +840,6 @@ class UnfoldTask:
         self._after_return = State.CAPTURE
         self._start_release()
         return State.RELEASE, f"{step.outcome}; release and regrasp"
-
-    def _fold_at_holder(self, check: SpreadCheck) -> bool:
-        """The towel hangs spread but for a fold from the holder: the holder pinched more
-        cloth than its corner, which no regrasp by the free arm undoes. The holder lets go
-        instead, so the fold falls open and the towel hangs from the corner the free
-        gripper took, cleanly; unfolding goes on from there. Anything else wrong with the
-        spread (a V, a slant, cloth beyond a gripper) says the free gripper holds no
-        corner, and then letting go of the held one would lose it."""
-        return (
-            check.spread_but_for_folds
-            and check.inner is not None
-            and check.inner.from_holder_m > FOLD_M >= check.inner.from_free_m
-        )
 
     def _untried_first(self, candidates: list[Candidate]) -> list[Candidate]:
         """Points grasped before, that the towel fell back to, after the others: kept,

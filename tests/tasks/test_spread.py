@@ -13,6 +13,7 @@ from unfold_towel.robots.sim.sensor_noise import apply_sensor_model
 from unfold_towel.tasks.spread import (
     FOLD_M,
     check_spread,
+    fold_only_at_holder,
     plan_spread,
     shortest_side,
     spread_distances,
@@ -107,6 +108,25 @@ def test_a_fold_hanging_from_the_holder_is_seen_and_not_spread(config: CellConfi
     assert check.inner is not None
     assert check.inner.from_holder_m > FOLD_M, check.reason
     assert check.inner.from_free_m < 0.05, check.reason
+
+
+def test_only_a_fold_hanging_from_the_holder_alone_has_the_holder_let_go(
+    config: CellConfig,
+) -> None:
+    """The holder lets go when the towel is spread but for a fold hanging from it: no
+    regrasp by the free arm undoes cloth pinched in with the held corner, and let go it
+    falls open below the corner the free gripper took. Not when the fold hangs from the
+    free gripper (it holds no clean corner), nor when the towel is spread."""
+    at_holder = _hanging_sheet(config, 0.4, 0.3, flap_at_y_m=0.2)
+    at_free = _hanging_sheet(config, 0.4, 0.3, flap_at_y_m=-0.2)
+    spread = _hanging_sheet(config, 0.4, 0.3)
+    checks = [
+        check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
+        for frame in (at_holder, at_free, spread)
+    ]
+    assert [fold_only_at_holder(check) for check in checks] == [True, False, False], [
+        check.reason for check in checks
+    ]
 
 
 def test_the_stand_beside_a_long_spread_is_not_taken_for_cloth(config: CellConfig) -> None:

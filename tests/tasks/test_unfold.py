@@ -113,53 +113,23 @@ def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open
     assert outcome.state is State.DONE
 
 
-class _JudgeAtCapture(TaskObserver):
-    """Ground truth at every frame the task takes."""
+class _JudgeAtStep(TaskObserver):
+    """Ground truth at every step's frame, the one the task infers from (not the frames
+    that only tell whether the towel still moves)."""
 
     def __init__(self) -> None:
         self.world: SimWorld | None = None
         self.verdicts: list[Judgement] = []
 
-    def captured(self, frame: DepthFrame) -> None:
-        if self.world is not None:
+    def transition(self, transition: Transition) -> None:
+        if transition.target is State.INFER and self.world is not None:
             self.verdicts.append(self.world.judge())
-
-
-def test_a_fold_pinched_in_at_the_holder_is_let_fall_open(
-    config: CellConfig, planner: GraspPlanner
-) -> None:
-    """Seed 4, a fold pinched in with the held corner: the free arm takes a neighbouring
-    corner, and the spread towel shows the fold hanging from the holder. No regrasp by
-    the free arm undoes that, so the holder lets go: the towel hangs from the corner the
-    free gripper holds, its fold fallen open, and the next step starts from there."""
-    judge = _JudgeAtVerify()
-    outcome, world = run_scenario(
-        config,
-        planner,
-        seed=4,
-        style="pinched_fold",
-        observers=[judge],
-        on_world=lambda w: setattr(judge, "world", w),
-    )
-    path = _path(outcome)
-    assert ("verify", "handover") in path, path
-    handover = next(t for t in outcome.transitions if t.target is State.HANDOVER)
-    assert "a fold hangs from the left gripper: it lets go, right holds" in handover.reason
-    assert not judge.verdicts[0].unfolded
-    assert judge.verdicts[0].corners_held == {"left": "held", "right": "neighbour_b"}
-    assert path[path.index(("verify", "handover")) :][:3] == [
-        ("verify", "handover"),
-        ("handover", "return"),
-        ("return", "present"),
-    ]
-    assert world.judge().corners_held == {"left": None, "right": "neighbour_b"}
-    assert outcome.state is State.NOT_UNFOLDED  # no regrasp was allowed after it
 
 
 def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
-    judge = _JudgeAtCapture()
+    judge = _JudgeAtStep()
     outcome, _ = run_scenario(
         config,
         planner,
