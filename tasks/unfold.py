@@ -343,10 +343,10 @@ class UnfoldTask:
         the start: a towel just handed to the cell may still swing)."""
         now = self.cell.clock.now()
         mask = towel_mask(frame, *self._grasp_in_view(frame))
-        reference, self._reference = self._reference, None
+        reference = self._reference
+        self._reference = None if mask is None else (frame, mask)
         if mask is None:
             return None
-        self._reference = (frame, mask)
         if reference is None:
             self._looking_since = now
             return ""
@@ -354,7 +354,7 @@ class UnfoldTask:
         if fraction <= STILL_FRACTION or now - self._looking_since > STILL_WAIT_S:
             return None
         return (
-            f"the towel still moves: {fraction:.0%} of it changed in "
+            f"the towel still moves: {fraction:.1%} of it changed in "
             f"{frame.stamp_s - reference[0].stamp_s:.1f} s; looking again"
         )
 
