@@ -54,7 +54,8 @@ from unfold_towel.topology.surface import TRUSTED_COVERAGE
 
 class Strategy(Enum):
     TOPOLOGY = "topology"
-    """The seed paper's: grasp the visible point nearest a neighbouring corner."""
+    """The seed paper's: grasp the visible point nearest a neighbouring corner, once the
+    holder holds a lowest point the free arm took (the paper's regrasp)."""
     LOWEST_POINT = "lowest_point"
     """The baseline, no topology: lowest-point regrasping (Osawa et al. 2007,
     Cusumano-Towner et al. 2011) with two arms. The free arm takes the lowest point and
@@ -106,6 +107,13 @@ class UnfoldTask:
         self._hang_m: float | None = None
         """The farthest the towel hung below the holder alone at an unfolding capture."""
         self.phase = "acquire" if self.task.acquire_corner else "unfold"
+        self._own_hold = self.phase == "acquire"
+        """The holder holds what the free arm took as the towel's lowest point: a tip, one
+        layer. A corner handed to the cell may hold more cloth pinched in with it, a fold
+        no grasp by the free arm undoes, so the topology strategy's first grasp takes the
+        lowest point and the holder lets go, as the seed paper regrasps when its corners
+        are hidden. On the episode benchmark at 3b46d60 (topology, seeds 1000-1049), 7 of
+        14 clean hangs unfolded, 1 of 36 with cloth pinched in at the corner."""
         self.state = State.START
         self.entered_s = cell.clock.now()
         self.started_s = self.entered_s
@@ -403,6 +411,11 @@ class UnfoldTask:
                 else:
                     self._candidates = self._unfold_candidates(step.inference, frame)
                 self._candidates = self._untried_first(self._candidates)
+                if not self._own_hold and self.grasps < self.max_regrasps:
+                    # Only with a grasp to spare after it; the others stay behind it, for
+                    # a lowest point out of reach.
+                    with suppress(PerceptionError):
+                        self._candidates.insert(0, self._lowest(step))
         except PerceptionError as error:
             step.outcome = str(error)
             return self._capture_failed(str(error))
@@ -741,6 +754,7 @@ class UnfoldTask:
         if result[0] is State.RETURN:
             self.holder, self.free = self.free, self.holder
             self.phase = "unfold"
+            self._own_hold = True
             # Points let go were kept relative to the old holder: they mean nothing now.
             self._tried = []
             self._after_return = State.PRESENT
