@@ -8,7 +8,7 @@ from typing import Literal
 import numpy as np
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
-from unfold_towel.configs.cell import CellConfig, FaultConfig, SimConfig, TaskConfig
+from unfold_towel.configs.cell import ArmName, CellConfig, FaultConfig, SimConfig, TaskConfig
 from unfold_towel.frame import DepthFrame
 from unfold_towel.robots.sim.backend import Judgement, SimWorld, sim_cell
 from unfold_towel.tasks.observe import TaskObserver
@@ -78,18 +78,18 @@ class _JudgeAtVerify(TaskObserver):
 def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
-    """Seed 2, a clean hang of a 0.46 x 0.40 m towel: the first grasp takes the corner in
-    view, a neighbouring corner; the stretch, headed for 1.5 times the side estimated
-    from the hang, stops where the cloth pulls taut, near the side; the robot's check
-    passes the spread towel, and ground truth agrees that it hangs open. (Before the
-    simulated pads held one vertex per sheet firmly, this towel hung twisted below the
-    same corners, pulled taut at 0.3 m and was turned down.)"""
+    """Seed 2, a clean hang of a 0.46 x 0.40 m towel, and no regrasp to spare: the first
+    grasp takes the corner in view, a neighbouring corner; the stretch, headed for 1.5
+    times the side estimated from the hang, stops where the cloth pulls taut, near the
+    side; the robot's check passes the spread towel, and ground truth agrees that it
+    hangs open. (Before the simulated pads held one vertex per sheet firmly, this towel
+    hung twisted below the same corners, pulled taut at 0.3 m and was turned down.)"""
     judge = _JudgeAtVerify()
     outcome, _ = run_scenario(
         config,
         planner,
         seed=2,
-        max_regrasps=1,
+        max_regrasps=0,
         size=None,
         style="clean",
         settle_s=1.5,
@@ -124,6 +124,56 @@ class _JudgeAtStep(TaskObserver):
     def transition(self, transition: Transition) -> None:
         if transition.target is State.INFER and self.world is not None:
             self.verdicts.append(self.world.judge())
+
+
+class _PinchedAfterHandover(TaskObserver):
+    """Ground truth once the new holder presents the towel: where on the towel each
+    gripper's pinched cloth lies."""
+
+    def __init__(self) -> None:
+        self.world: SimWorld | None = None
+        self.pinched_ab: dict[str, np.ndarray] = {}
+
+    def transition(self, transition: Transition) -> None:
+        if transition.source is State.PRESENT and self.world is not None:
+            world = self.world
+            self.pinched_ab = {
+                arm: world.towel_ab[world.cloth.pinched(arm)] for arm in ("left", "right")
+            }
+
+
+def test_a_corner_handed_over_with_a_fold_pinched_in_is_let_go_for_the_lowest_point(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """Seed 0: the left gripper holds a corner with cloth 19 cm along a side pinched in.
+    With a grasp to spare, the first takes the lowest point and the holder lets go: the
+    right gripper then holds one corner and nothing else."""
+    spy = _PinchedAfterHandover()
+    outcome, world = run_scenario(
+        config,
+        planner,
+        seed=0,
+        max_regrasps=1,
+        style="pinched_fold",
+        observers=[spy],
+        on_world=lambda world: setattr(spy, "world", world),
+    )
+    assert world.hanging.extra_pinch_ab is not None
+    assert np.hypot(*world.hanging.extra_pinch_ab) > 0.15  # the fold held at the start
+    path = _path(outcome)
+    assert "right arm to lowest point" in outcome.transitions[path.index(("plan", "reach"))].reason
+    assert path[path.index(("retreat", "check")) + 1] == ("check", "handover")
+    assert ("return", "present") in path
+    assert not len(spy.pinched_ab["left"])
+    towel = world.cloth.towel
+    corners = np.array(
+        [[0, 0], [towel.width_m, 0], [0, towel.height_m], [towel.width_m, towel.height_m]]
+    )
+    held = spy.pinched_ab["right"]
+    distance = np.linalg.norm(held[:, None] - corners[None], axis=2)
+    nearest = int(np.argmin(distance.min(axis=0)))
+    assert distance[:, nearest].max() <= 0.05  # all of it at one corner
+    assert outcome.regrasps <= 1
 
 
 def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
@@ -205,17 +255,19 @@ def test_a_missed_grasp_tries_the_next_candidate(config: CellConfig, planner: Gr
 
 
 class _GraspsFromHolder(TaskObserver):
-    """Each planned grasp point, as an offset from the holder's TCP."""
+    """Each planned grasp point, as an offset from the holder's TCP, with the holder."""
 
     def __init__(self) -> None:
         self.world: SimWorld | None = None
-        self.offsets: list[np.ndarray] = []
+        self.offsets: list[tuple[str, np.ndarray]] = []
 
     def planned(self, step: StepRecord) -> None:
-        assert self.world is not None
+        world = self.world
+        assert world is not None
         assert step.plan is not None
-        holder = self.world.cell.tcp_pose(self.world.q, self.world.config.hold.arm)[:3, 3]
-        self.offsets.append(step.plan.waypoint("grasp").pose.position_in_base - holder)
+        holder: ArmName = "left" if world.holding("left") else "right"
+        tcp = world.cell.tcp_pose(world.q, holder)[:3, 3]
+        self.offsets.append((holder, step.plan.waypoint("grasp").pose.position_in_base - tcp))
 
 
 def test_a_point_grasped_and_let_go_is_not_grasped_again_first(
@@ -232,11 +284,17 @@ def test_a_point_grasped_and_let_go_is_not_grasped_again_first(
         observers=[grasps],
         on_world=lambda world: setattr(grasps, "world", world),
     )
+    pairs = [
+        (earlier, later)
+        for later in range(len(grasps.offsets))
+        for earlier in range(later)
+        if grasps.offsets[earlier][0] == grasps.offsets[later][0]
+    ]
     assert len(grasps.offsets) == 3, _path(outcome)
-    for later in range(1, len(grasps.offsets)):
-        for earlier in range(later):
-            apart = np.linalg.norm(grasps.offsets[later] - grasps.offsets[earlier])
-            assert apart > TRIED_WITHIN_M, (earlier, later, apart)
+    assert pairs, grasps.offsets  # two grasps while the same arm held
+    for earlier, later in pairs:
+        apart = np.linalg.norm(grasps.offsets[later][1] - grasps.offsets[earlier][1])
+        assert apart > TRIED_WITHIN_M, (earlier, later, apart)
 
 
 def test_a_towel_slipping_from_the_holder_aborts_safely(
