@@ -206,12 +206,18 @@ class GraspPlanner:
         raise failure
 
     def plan_to_pose_via_home(
-        self, arm: ArmName, target: GraspPose, q_start: JointConfiguration, label: str
+        self,
+        arm: ArmName,
+        target: GraspPose,
+        q_start: JointConfiguration,
+        label: str,
+        came_by: Sequence[FloatArray] = (),
     ) -> ArmTrajectory:
         """To ``target`` through the arm's home configuration, for when the straight joint
-        path from a low, reaching pose sweeps through the table or the arm itself."""
+        path from a low, reaching pose sweeps through the table or the arm itself; home by
+        :meth:`plan_home`, so by the way it came (``came_by``) when nothing else is clear."""
         chain = self.cell.arms[arm]
-        to_home = self.plan_move(arm, chain.home, q_start, "to home")
+        to_home = self.plan_home(arm, q_start, came_by)
         q_home = self.cell.with_arm(np.asarray(q_start, dtype=np.float64), arm, chain.home)
         onward = self.plan_to_pose(arm, target, q_home, label)
         return ArmTrajectory(arm, chain.joint_names, to_home.segments + onward.segments)

@@ -251,13 +251,21 @@ def plan_spread(
     q: JointConfiguration,
     distances: Sequence[float],
     label: str,
+    came_by: Sequence[FloatArray] = (),
 ) -> tuple[ArmTrajectory, float]:
     """Draw the free gripper level with the holder, across the view, to the first of
     ``distances`` the arm can reach; returns the move and the distance. Straight there
-    first, then through home for an arm low down in a reaching pose."""
+    first, then through home for an arm low down in a reaching pose (``came_by``: the
+    way it came, for :meth:`GraspPlanner.plan_home`)."""
     targets = _spread_targets(planner, free, q)
     errors: list[str] = []
-    for plan in (planner.plan_to_pose, planner.plan_to_pose_via_home):
+
+    def via_home(
+        arm: ArmName, target: GraspPose, q_start: JointConfiguration, label: str
+    ) -> ArmTrajectory:
+        return planner.plan_to_pose_via_home(arm, target, q_start, label, came_by)
+
+    for plan in (planner.plan_to_pose, via_home):
         for distance in distances:
             for target in targets(distance):
                 try:

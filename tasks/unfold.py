@@ -684,7 +684,12 @@ class UnfoldTask:
     def _start_spread(self, state: State, distances: Sequence[float]) -> tuple[State, str]:
         try:
             trajectory, distance = plan_spread(
-                self.planner, self.free, self._q_cell(), distances, state.value
+                self.planner,
+                self.free,
+                self._q_cell(),
+                distances,
+                state.value,
+                self._came_by[self.free],
             )
         except PlanningError as error:
             self._after_return = State.CAPTURE
@@ -729,12 +734,17 @@ class UnfoldTask:
         own_side = lateral if (base - hold[:3, 3]) @ lateral >= 0 else -lateral
         back = -towards  # the TCP pointing back at the stand, the fingers level
         failure: PlanningError | None = None
-        for plan in (self.planner.plan_to_pose, self.planner.plan_to_pose_via_home):
+        came_by = self._came_by[self.holder]
+        for via_home in (False, True):
             for shift in (0.0, 0.1, 0.2):
                 for approach in (hold[:3, 2], np.array([0.0, 0.0, -1.0]) + 0.5 * own_side, back):
                     pose = GraspPose(hold[:3, 3] + shift * own_side, approach)
                     try:
-                        return plan(self.holder, pose, q, "present")
+                        if via_home:
+                            return self.planner.plan_to_pose_via_home(
+                                self.holder, pose, q, "present", came_by
+                            )
+                        return self.planner.plan_to_pose(self.holder, pose, q, "present")
                     except PlanningError as error:
                         failure = error
         assert failure is not None

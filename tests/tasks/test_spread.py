@@ -4,6 +4,8 @@ where the spread goes."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from unfold_towel.arms.errors import CollisionError
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.ik import GraspPose
 from unfold_towel.configs.cell import CellConfig
@@ -187,3 +189,23 @@ def test_grippers_too_close_for_the_short_spread_go_straight_to_where_they_are(
     trajectory, distance = plan_spread(planner, "right", q, distances, "spread")
     assert distances[0] < distance <= apart
     assert [segment.label for segment in trajectory.segments] == ["spread"]  # not via home
+
+
+def test_a_spread_whose_straight_way_home_collides_backs_off_first(
+    planner: GraspPlanner,
+) -> None:
+    """Development episode 2023: the left gripper took a neighbouring corner low beside
+    the stand, its wrist turned far round; no spread pose was reachable straight, and the
+    straight joint path home swept the forearm through the wrist, so the corner was let
+    go. Home the way :meth:`GraspPlanner.plan_home` goes, backing off first, it spreads."""
+    left = [-1.1096, -1.2596, 2.2702, -1.0105, 0.985, 3.979]
+    right = [0.3243, -1.1735, 0.7503, -1.1476, -1.5708, 0.8865]
+    q = np.array([*left, *right])
+    chain = planner.cell.arms["left"]
+    with pytest.raises(CollisionError):
+        planner.plan_move("left", chain.home, q, "to home")
+    distances = [0.229, 0.206, 0.183, 0.257, 0.312, 0.367]
+    trajectory, distance = plan_spread(planner, "left", q, distances, "spread")
+    assert distance == distances[0]
+    assert [segment.label for segment in trajectory.segments] == ["back off", "to home", "spread"]
+    assert np.allclose(trajectory.segments[0].start, q[chain.q_indices])
