@@ -8,7 +8,8 @@ It is taken from the point cloud, not from perception's segmentation: what
 the camera sees in a slab around the gripper, below it, off the floor and the
 table, and away from the free gripper, is the towel. A segmentation that
 splits the towel at a sensor dropout would put the lowest point too high; the
-slab does not depend on it.
+slab does not depend on it. Flying pixels below the towel's lower border would be
+lower than any cloth: only pixels with neighbours at their depth count.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from unfold_towel.configs.cell import TableConfig
 from unfold_towel.errors import PerceptionError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, invert_pose, transform_points, view_axes
+from unfold_towel.perception.flying_pixels import supported
 
 SLAB_DEPTH_M = 0.35
 """How far the towel reaches towards or away from the camera around the gripper."""
@@ -45,6 +47,7 @@ def lowest_towel_point(
     valid = frame.depth_m > 0
     if not valid.any():
         raise PerceptionError("depth image is empty: no pixel has a reading")
+    valid &= supported(frame.depth_m)
     points_camera = frame.points_camera_m()[valid]
     points = transform_points(frame.camera_in_base, points_camera)
     grasp = transform_points(frame.camera_in_base, grasp_point_camera_m)[0]

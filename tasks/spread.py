@@ -32,6 +32,7 @@ from unfold_towel.geometry import (
     view_axes,
 )
 from unfold_towel.perception.detect import detect_features
+from unfold_towel.perception.flying_pixels import supported
 from unfold_towel.tasks.hold import tcp_in_camera
 
 MIN_APART_FRACTION = 0.8
@@ -359,7 +360,7 @@ def check_spread(
         )
     camera_xyz = frame.camera_in_base[:3, 3]
     towards, lateral = view_axes((a + b) / 2, camera_xyz)
-    valid = frame.depth_m > 0
+    valid = supported(frame.depth_m)  # flying pixels below the towel are no bottom
     points = transform_points(frame.camera_in_base, frame.points_camera_m()[valid])
     s_a, s_b = sorted((float(a @ lateral), float(b @ lateral)))
     s = points @ lateral

@@ -54,3 +54,36 @@ def test_an_empty_frame_has_no_lowest_point(config: CellConfig) -> None:
     )
     with pytest.raises(PerceptionError, match="empty"):
         lowest_towel_point(frame, np.array([0.0, -0.4, 1.55]), config.table, np.zeros((0, 3)))
+
+
+@pytest.mark.parametrize("seed", [0, 1])
+def test_flying_pixels_below_a_long_towel_are_not_its_lowest_point(
+    config: CellConfig, planner: GraspPlanner, seed: int
+) -> None:
+    """A towel long enough that the stand's front, not its own cloth, lies behind its lower
+    border, seen by a sensor that returns every border pixel at a depth between the two (as
+    structured-light sensors return some): those pixels lie on rays past the towel, lower
+    than any of its cloth, and must not be taken for it."""
+    sim = SimConfig(towel_size_m=(0.8, 0.55), towel_spacing_m=0.04, style="clean")
+    camera = config.camera.model_copy(
+        update={
+            "sensor": config.camera.sensor.model_copy(
+                update={"edge_dropout_probability": 0.0, "edge_flying_probability": 1.0}
+            )
+        }
+    )
+    flying = config.model_copy(update={"sim": sim, "camera": camera})
+    _, q = planner.holding_configuration()
+    world = SimWorld(flying, planner.cell, q, seed)
+    frame = sim_cell(world).camera.capture(1.0)
+    _, grasp = tcp_in_camera(
+        planner.cell.tcp_pose(q, "left"), frame.camera_in_base, frame.intrinsics
+    )
+    keep_out = planner.cell.tcp_pose(q, "right")[:3, 3][None]
+    found = transform_points(
+        frame.camera_in_base, lowest_towel_point(frame, grasp, flying.table, keep_out)
+    )[0]
+    vertices = world.cloth.vertices()
+    lowest = vertices[np.argmin(vertices[:, 2])]
+    assert abs(found[2] - lowest[2]) < 0.03
+    assert np.linalg.norm(found - lowest) < 0.05

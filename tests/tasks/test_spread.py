@@ -93,6 +93,22 @@ def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
     assert check.spread, check.reason
 
 
+def test_flying_pixels_below_the_bottom_are_not_cloth(config: CellConfig) -> None:
+    """A sheet hanging below the camera's height, the stand behind it, and a sensor that
+    returns every border pixel between the two depths: those below its bottom lie on rays
+    past it, lower than the sheet, and must not deepen it."""
+    sensor = config.camera.sensor.model_copy(
+        update={"edge_dropout_probability": 0.0, "edge_flying_probability": 1.0}
+    )
+    flying = config.model_copy(
+        update={"camera": config.camera.model_copy(update={"sensor": sensor})}
+    )
+    frame = _hanging_sheet(flying, 0.5, 0.7)
+    check = check_spread(frame, _tcp(0.25), _tcp(-0.25), True, 0.5, config.table, hang_m=0.86)
+    assert check.spread, check.reason
+    assert check.depth_m == pytest.approx(0.7, abs=0.02)
+
+
 def test_a_fold_hanging_from_the_holder_is_seen_and_not_spread(config: CellConfig) -> None:
     """Spread by the right corners with cloth still pinched in beside the held one, the
     towel passes every test of its outline (development seed 2004 ended DONE so, its
