@@ -44,10 +44,9 @@ def lowest_towel_point(
     """The lowest towel point in view, in the optical frame. ``keep_out_in_base`` (k, 3):
     points of the free gripper (its TCP and flange, from forward kinematics), whose
     fingers may hang in the slab lower than a short towel."""
-    valid = frame.depth_m > 0
-    if not valid.any():
+    if not (frame.depth_m > 0).any():
         raise PerceptionError("depth image is empty: no pixel has a reading")
-    valid &= supported(frame.depth_m)
+    valid = supported(frame.depth_m)
     points_camera = frame.points_camera_m()[valid]
     points = transform_points(frame.camera_in_base, points_camera)
     grasp = transform_points(frame.camera_in_base, grasp_point_camera_m)[0]

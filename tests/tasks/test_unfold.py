@@ -83,9 +83,9 @@ def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open
     times the side estimated from the hang, stops where the cloth pulls taut, short of
     it; the robot's check passes the spread towel, and ground truth agrees that it hangs
     open. (Seed 2, this test's until flying pixels were kept out of the lowest point
-    and the spread check, sat at the check's limit for an uneven bottom, 0.145 of its
-    depth against 0.15, and after that change at 0.150: turned down, though ground
-    truth has it open.)"""
+    and the spread check, sat at the check's 15% limit for an uneven bottom, just under
+    it before that change and just over it after: turned down, though ground truth
+    has it open.)"""
     judge = _JudgeAtVerify()
     outcome, _ = run_scenario(
         config,
