@@ -90,19 +90,22 @@ def _parser() -> argparse.ArgumentParser:
     commands = parser.add_subparsers(dest="command")
     bench = commands.add_parser("bench", help="run a benchmark and print its numbers")
     bench.add_argument(
-        "suite", choices=["arms", "sim", "perception", "topology", "episodes", "spread"]
+        "suite", choices=["arms", "sim", "perception", "topology", "episodes", "spread", "targets"]
     )
     bench.add_argument(
         "--count",
         type=int,
         default=None,
         help=(
-            "cases (arms: 200, sim: 20, perception: 500, topology: 500, episodes: 50; "
-            "spread: 20 towels, five grasps each)"
+            "cases (arms: 200, sim: 20, perception: 500, topology: 500, episodes: 50, "
+            "targets: 50; spread: 20 towels, five grasps each)"
         ),
     )
     bench.add_argument(
-        "--jobs", type=int, default=1, help="episodes, spread: processes to run them in (default 1)"
+        "--jobs",
+        type=int,
+        default=1,
+        help="episodes, spread, targets: processes to run them in (default 1)",
     )
     bench.add_argument(
         "--source",
@@ -229,9 +232,15 @@ def _bench(
     from unfold_towel.configs.cell import load_cell
 
     count = (
-        {"arms": 200, "sim": 20, "perception": 500, "topology": 500, "episodes": 50, "spread": 20}[
-            suite
-        ]
+        {
+            "arms": 200,
+            "sim": 20,
+            "perception": 500,
+            "topology": 500,
+            "episodes": 50,
+            "spread": 20,
+            "targets": 50,
+        }[suite]
         if count is None
         else count
     )
@@ -262,6 +271,10 @@ def _bench(
         from unfold_towel.tasks.spread_bench import run_spread_bench
 
         result = run_spread_bench(config, count, seed, jobs)
+    elif suite == "targets":
+        from unfold_towel.tasks.target_bench import run_target_bench
+
+        result = run_target_bench(config, count, seed, jobs)
     else:
         from unfold_towel.tasks.topology_bench import run_topology_bench
 

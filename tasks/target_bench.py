@@ -1,0 +1,189 @@
+"""``unfold-towel bench targets``: the grasp candidates of an episode's first steps, scored
+by ground truth.
+
+An episode of the episode benchmark takes minutes, and whether it ends unfolded
+depends on a chain of steps; what decides most of them is whether the points
+the task would grasp lie at a corner next to the held one. This bench runs the
+topology strategy on the same seeded scenarios, as the episode benchmark does,
+and stops it at its second inference: the frame of the corner handed to the
+cell, and the frame after the first grasp (on most seeds the lowest point was
+taken and the holder let go, so the towel hangs from the corner the robot took
+itself). At each, every candidate the task listed is scored where a pinch
+there would close: on the towel, from the cloth vertex nearest the candidate
+to the nearer corner next to the one held. The lowest point is scored against
+the nearest corner not held, which is what it is taken for.
+Nothing here steers the task: the observer reads the world after the task
+has decided, and the run is cut short by raising out of it.
+"""
+
+from __future__ import annotations
+
+import statistics
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from contextlib import suppress
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from unfold_towel.configs.cell import CellConfig
+from unfold_towel.geometry import FloatArray
+from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, sim_cell
+from unfold_towel.robots.sim.truth import CORNER_NAMES
+from unfold_towel.tasks.episode_bench import planner_for
+from unfold_towel.tasks.observe import TaskObserver
+from unfold_towel.tasks.records import StepRecord
+from unfold_towel.tasks.unfold import Strategy, UnfoldTask
+
+STEPS = 2
+"""Inferences scored per seed: the corner handed over, and the frame after the first grasp."""
+FAR_M = 0.10
+"""A lowest point farther than this from any free corner took something else (a flying
+pixel, a fold's bottom)."""
+
+
+@dataclass(frozen=True)
+class StepScore:
+    seed: int
+    step: int
+    style: str
+    """How the towel hung when handed over (ground truth)."""
+    held: str | None
+    """The corner the holder pinches, ground truth; None when it holds none within
+    NEIGHBOUR_WITHIN_M (the step's candidates are then not scored)."""
+    handed: bool
+    """The holder still holds the corner handed to the cell."""
+    candidates: int
+    """Candidates other than the lowest point, in the task's order."""
+    first_m: float | None
+    """The first of them: distance on the towel to the nearer neighbouring corner."""
+    best_m: float | None
+    best_rank: int | None
+    lowest_m: float | None
+    """The lowest point, when listed: distance on the towel to the nearest corner not held."""
+
+
+class _ScoredError(Exception):
+    """Raised out of the task once the last step to score is scored."""
+
+
+class _Scorer(TaskObserver):
+    def __init__(self, world: SimWorld, task: UnfoldTask, seed: int, steps: int) -> None:
+        self.world, self.task, self.seed, self.steps = world, task, seed, steps
+        self.handed_arm = task.holder
+        self.scores: list[StepScore] = []
+
+    def inferred(self, step: StepRecord) -> None:
+        world = self.world
+        towel = world.cloth.towel
+        corners = np.array(
+            [[towel.width_m * (k & 1), towel.height_m * ((k >> 1) & 1)] for k in range(4)]
+        )
+        holder = self.task.holder
+        held = world.judge().corners_held[holder]
+        vertices = world.cloth.vertices()
+
+        def on_towel(point_in_base: FloatArray) -> FloatArray:
+            nearest = int(np.argmin(np.linalg.norm(vertices - point_in_base, axis=1)))
+            result: FloatArray = np.linalg.norm(corners - world.towel_ab[nearest], axis=1)
+            return result
+
+        distances: list[float] = []
+        lowest = None
+        if held is not None:
+            k = CORNER_NAMES.index(held)
+            neighbours = [k ^ 1, k ^ 2]
+            free = [j for j in range(4) if j != k]
+            for candidate in step.candidates:
+                to_corners = on_towel(np.asarray(candidate.point_in_base))
+                if candidate.handover:
+                    lowest = float(to_corners[free].min())
+                else:
+                    distances.append(float(to_corners[neighbours].min()))
+        best = int(np.argmin(distances)) if distances else None
+        self.scores.append(
+            StepScore(
+                seed=self.seed,
+                step=step.index,
+                style=world.hanging.style.value,
+                held=held,
+                handed=holder == self.handed_arm and held == "held",
+                candidates=len(distances),
+                first_m=round(distances[0], 3) if distances else None,
+                best_m=None if best is None else round(distances[best], 3),
+                best_rank=best,
+                lowest_m=None if lowest is None else round(lowest, 3),
+            )
+        )
+        if len(self.scores) >= self.steps:
+            raise _ScoredError
+
+
+def score_seed(config: CellConfig, seed: int, steps: int = STEPS) -> list[StepScore]:
+    planner = planner_for(config)
+    _, q = planner.holding_configuration()
+    world = SimWorld(config, planner.cell, q, seed)
+    task = UnfoldTask(config, planner.cell, planner, sim_cell(world), strategy=Strategy.TOPOLOGY)
+    scorer = _Scorer(world, task, seed, steps)
+    task.observers = (scorer,)
+    with suppress(_ScoredError):
+        task.run()
+    return scorer.scores
+
+
+def _score(job: tuple[CellConfig, int]) -> list[StepScore]:
+    return score_seed(*job)
+
+
+def summarise(scores: list[StepScore]) -> dict[str, Any]:
+    scored = [s for s in scores if s.first_m is not None]
+    firsts = [s.first_m for s in scored if s.first_m is not None]
+    bests = [s.best_m for s in scored if s.best_m is not None]
+    lowest = [s.lowest_m for s in scores if s.lowest_m is not None]
+    return {
+        "frames": len(scores),
+        "scored": len(scored),
+        "no_corner_held": sum(s.held is None for s in scores),
+        "first_at_corner_rate": _rate(sum(d <= NEIGHBOUR_WITHIN_M for d in firsts), len(scored)),
+        "any_at_corner_rate": _rate(sum(d <= NEIGHBOUR_WITHIN_M for d in bests), len(scored)),
+        "median_first_m": round(statistics.median(firsts), 3) if firsts else None,
+        "lowest_points": len(lowest),
+        "median_lowest_m": round(statistics.median(lowest), 3) if lowest else None,
+        "lowest_far": sum(d > FAR_M for d in lowest),
+    }
+
+
+def _rate(count: int, total: int) -> float | None:
+    return round(count / total, 3) if total else None
+
+
+def run_target_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -> dict[str, Any]:
+    scores: list[StepScore] = []
+    with ProcessPoolExecutor(max(jobs, 1)) as pool:
+        for done, seed_scores in enumerate(
+            pool.map(_score, [(config, s) for s in range(seed, seed + count)]), 1
+        ):
+            scores.extend(seed_scores)
+            print(
+                f"[{done}/{count}] "
+                + "; ".join(
+                    f"seed {s.seed} step {s.step}: first {s.first_m} best {s.best_m}"
+                    for s in seed_scores
+                ),
+                file=sys.stderr,
+                flush=True,
+            )
+    handed = [s for s in scores if s.handed]
+    taken = [s for s in scores if not s.handed]
+    return {
+        "seeds": count,
+        "seed": seed,
+        "within_m": NEIGHBOUR_WITHIN_M,
+        "handed_corner": summarise(handed),
+        "own_corner": summarise(taken),
+        "by_style": {
+            style: summarise([s for s in handed if s.style == style])
+            for style in sorted({s.style for s in handed})
+        },
+        "per_step": [asdict(s) for s in scores],
+    }

@@ -1,0 +1,69 @@
+"""The target benchmark scores candidates where a pinch would close, on the towel."""
+
+from __future__ import annotations
+
+import numpy as np
+from unfold_towel.configs.cell import CellConfig, SimConfig, TaskConfig
+from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+from unfold_towel.tasks.episode_bench import planner_for
+from unfold_towel.tasks.records import Candidate, StepRecord
+from unfold_towel.tasks.target_bench import _Scorer, run_target_bench
+from unfold_towel.tasks.unfold import UnfoldTask
+
+WIDTH, HEIGHT = 0.5, 0.4
+
+
+def _small(config: CellConfig) -> CellConfig:
+    return config.model_copy(
+        update={
+            "sim": SimConfig(towel_size_m=(WIDTH, HEIGHT), towel_spacing_m=0.05, style="clean"),
+            "task": TaskConfig(settle_s=1.0),
+        }
+    )
+
+
+def test_candidates_at_the_corners_score_their_distance_on_the_towel(config: CellConfig) -> None:
+    small = _small(config)
+    planner = planner_for(small)
+    _, q = planner.holding_configuration()
+    world = SimWorld(small, planner.cell, q, 0)
+    task = UnfoldTask(small, planner.cell, planner, sim_cell(world))
+    scorer = _Scorer(world, task, seed=0, steps=3)
+    vertices = world.cloth.vertices()
+
+    def at(ab: tuple[float, float], handover: bool = False) -> Candidate:
+        k = int(np.argmin(np.linalg.norm(world.towel_ab - np.array(ab), axis=1)))
+        # A centimetre off the vertex, as a candidate read off a frame would be.
+        point = vertices[k] + np.array([0.0, 0.01, 0.0])
+        return Candidate(point, 0.0, None, None, "test", handover=handover)
+
+    neighbour, opposite = at((WIDTH, 0.0)), at((WIDTH, HEIGHT))
+    scorer.inferred(StepRecord(1, "unfold", candidates=[neighbour, opposite]))
+    scorer.inferred(
+        StepRecord(2, "unfold", candidates=[at((WIDTH, HEIGHT), handover=True), opposite])
+    )
+    first, second = scorer.scores
+    assert first.held == "held"
+    assert first.handed
+    assert (first.first_m, first.best_m, first.best_rank) == (0.0, 0.0, 0)
+    assert first.lowest_m is None
+    # The opposite corner lies a side from either neighbour: the shorter one.
+    assert second.first_m == second.best_m == HEIGHT
+    assert second.lowest_m == 0.0  # the lowest point is taken for the nearest free corner
+    assert second.candidates == 1
+
+
+def test_the_bench_scores_the_handed_corner_then_the_one_taken(config: CellConfig) -> None:
+    result = run_target_bench(_small(config), count=1, seed=7)
+    handed, taken = result["per_step"]
+    # A clean hang: the first grasp takes the lowest point, the opposite corner, and the
+    # holder lets go, so the second frame hangs from it.
+    assert handed["held"] == "held"
+    assert handed["handed"]
+    assert handed["lowest_m"] is not None
+    assert handed["lowest_m"] <= 0.05
+    assert taken["held"] == "opposite"
+    assert not taken["handed"]
+    assert taken["lowest_m"] is None
+    assert result["handed_corner"]["frames"] == result["own_corner"]["frames"] == 1
+    assert result["handed_corner"]["lowest_far"] == 0
