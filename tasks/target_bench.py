@@ -181,7 +181,7 @@ def run_target_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -
         "within_m": NEIGHBOUR_WITHIN_M,
         "handed_corner": summarise(handed),
         "own_corner": summarise(taken),
-        "by_style": {
+        "handed_corner_by_style": {
             style: summarise([s for s in handed if s.style == style])
             for style in sorted({s.style for s in handed})
         },
