@@ -131,8 +131,13 @@ def score_seed(config: CellConfig, seed: int, steps: int = STEPS) -> list[StepSc
     return scorer.scores
 
 
-def _score(job: tuple[CellConfig, int]) -> list[StepScore]:
-    return score_seed(*job)
+def _score(job: tuple[CellConfig, int]) -> tuple[list[StepScore], str | None]:
+    """One seed's scores; a crash is that seed's error, reported, rather than the end of a
+    long run."""
+    try:
+        return score_seed(*job), None
+    except Exception as error:  # reported per seed, with its message
+        return [], repr(error)
 
 
 def summarise(scores: list[StepScore]) -> dict[str, Any]:
@@ -159,17 +164,21 @@ def _rate(count: int, total: int) -> float | None:
 
 def run_target_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -> dict[str, Any]:
     scores: list[StepScore] = []
+    errors: dict[int, str] = {}
+    seeds = range(seed, seed + count)
     with ProcessPoolExecutor(max(jobs, 1)) as pool:
-        for done, seed_scores in enumerate(
-            pool.map(_score, [(config, s) for s in range(seed, seed + count)]), 1
+        for done, (s, (seed_scores, error)) in enumerate(
+            zip(seeds, pool.map(_score, [(config, s) for s in seeds]), strict=True), 1
         ):
             scores.extend(seed_scores)
+            if error is not None:
+                errors[s] = error
+            lines = [
+                f"seed {x.seed} step {x.step}: first {x.first_m} best {x.best_m}"
+                for x in seed_scores
+            ]
             print(
-                f"[{done}/{count}] "
-                + "; ".join(
-                    f"seed {s.seed} step {s.step}: first {s.first_m} best {s.best_m}"
-                    for s in seed_scores
-                ),
+                f"[{done}/{count}] " + ("; ".join(lines) or f"seed {s}: {error}"),
                 file=sys.stderr,
                 flush=True,
             )
@@ -179,6 +188,7 @@ def run_target_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -
         "seeds": count,
         "seed": seed,
         "within_m": NEIGHBOUR_WITHIN_M,
+        "errors": errors,
         "handed_corner": summarise(handed),
         "own_corner": summarise(taken),
         "handed_corner_by_style": {

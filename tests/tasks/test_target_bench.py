@@ -3,11 +3,14 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from unfold_towel.configs.cell import CellConfig, SimConfig, TaskConfig
+from unfold_towel.errors import HardwareError
 from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+from unfold_towel.tasks import target_bench
 from unfold_towel.tasks.episode_bench import planner_for
 from unfold_towel.tasks.records import Candidate, StepRecord
-from unfold_towel.tasks.target_bench import _Scorer, run_target_bench
+from unfold_towel.tasks.target_bench import StepScore, _Scorer, run_target_bench
 from unfold_towel.tasks.unfold import UnfoldTask
 
 WIDTH, HEIGHT = 0.5, 0.4
@@ -55,6 +58,7 @@ def test_candidates_at_the_corners_score_their_distance_on_the_towel(config: Cel
 
 def test_the_bench_scores_the_handed_corner_then_the_one_taken(config: CellConfig) -> None:
     result = run_target_bench(_small(config), count=1, seed=7)
+    assert result["errors"] == {}
     handed, taken = result["per_step"]
     # A clean hang: the first grasp takes the lowest point, the opposite corner, and the
     # holder lets go, so the second frame hangs from it.
@@ -67,3 +71,19 @@ def test_the_bench_scores_the_handed_corner_then_the_one_taken(config: CellConfi
     assert taken["lowest_m"] is None
     assert result["handed_corner"]["frames"] == result["own_corner"]["frames"] == 1
     assert result["handed_corner"]["lowest_far"] == 0
+
+
+def test_a_seed_that_crashes_is_reported_and_the_rest_still_scored(
+    config: CellConfig, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    def score_seed(config: CellConfig, seed: int) -> list[StepScore]:
+        if seed == 4:
+            raise HardwareError("left wrist cannot turn the towel by 3.10 rad")
+        return [StepScore(seed, 1, "clean", "held", True, 2, 0.0, 0.0, 0, 0.01)]
+
+    # The pool forks, so its workers see the module as patched here.
+    monkeypatch.setattr(target_bench, "score_seed", score_seed)
+    result = target_bench.run_target_bench(config, count=2, seed=3)
+    assert result["errors"] == {4: "HardwareError('left wrist cannot turn the towel by 3.10 rad')"}
+    assert result["handed_corner"]["frames"] == 1
+    assert result["handed_corner"]["first_at_corner_rate"] == 1.0
