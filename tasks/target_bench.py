@@ -53,6 +53,9 @@ class StepScore:
     NEIGHBOUR_WITHIN_M (the step's candidates are then not scored)."""
     handed: bool
     """The holder still holds the corner handed to the cell."""
+    neighbour_visible: bool
+    """A corner next to the one held is in view (some towel pixel of the noise-free view
+    within 2 cm of it on the towel): no detector finds a corner that is not."""
     candidates: int
     """Candidates other than the lowest point, in the task's order."""
     first_m: float | None
@@ -90,9 +93,12 @@ class _Scorer(TaskObserver):
 
         distances: list[float] = []
         lowest = None
+        visible = False
         if held is not None:
             k = CORNER_NAMES.index(held)
             neighbours = [k ^ 1, k ^ 2]
+            seen = world.corners_seen()
+            visible = any(seen[j].visible for j in neighbours)
             free = [j for j in range(4) if j != k]
             for candidate in step.candidates:
                 to_corners = on_towel(np.asarray(candidate.point_in_base))
@@ -108,6 +114,7 @@ class _Scorer(TaskObserver):
                 style=world.hanging.style.value,
                 held=held,
                 handed=holder == self.handed_arm and held == "held",
+                neighbour_visible=visible,
                 candidates=len(distances),
                 first_m=round(distances[0], 3) if distances else None,
                 best_m=None if best is None else round(distances[best], 3),
@@ -149,6 +156,7 @@ def summarise(scores: list[StepScore]) -> dict[str, Any]:
         "frames": len(scores),
         "scored": len(scored),
         "no_corner_held": sum(s.held is None for s in scores),
+        "neighbour_visible_rate": _rate(sum(s.neighbour_visible for s in scored), len(scored)),
         "first_at_corner_rate": _rate(sum(d <= NEIGHBOUR_WITHIN_M for d in firsts), len(scored)),
         "any_at_corner_rate": _rate(sum(d <= NEIGHBOUR_WITHIN_M for d in bests), len(scored)),
         "median_first_m": round(statistics.median(firsts), 3) if firsts else None,

@@ -79,7 +79,7 @@ def test_a_seed_that_crashes_is_reported_and_the_rest_still_scored(
     def score_seed(config: CellConfig, seed: int) -> list[StepScore]:
         if seed == 4:
             raise HardwareError("left wrist cannot turn the towel by 3.10 rad")
-        return [StepScore(seed, 1, "clean", "held", True, 2, 0.0, 0.0, 0, 0.01)]
+        return [StepScore(seed, 1, "clean", "held", True, True, 2, 0.0, 0.0, 0, 0.01)]
 
     # The pool forks, so its workers see the module as patched here.
     monkeypatch.setattr(target_bench, "score_seed", score_seed)

@@ -176,3 +176,16 @@ def test_the_towel_slips_out_of_the_holding_gripper(
     assert devices.grippers["left"].holding()
     devices.clock.sleep(0.1)
     assert not devices.grippers["left"].holding()
+
+
+def test_the_corners_seen_are_the_towels_and_the_free_bottom_one_is_in_view(
+    config: CellConfig, planner: GraspPlanner, cell: CellModel
+) -> None:
+    world, _ = small_world(config, planner, seed=1)
+    seen = {corner.name: corner for corner in world.corners_seen()}
+    holder = cell.tcp_pose(world.q, config.hold.arm)[:3, 3]
+    # The held corner sits between the fingers; the opposite one hangs lowest, in view.
+    assert np.linalg.norm(np.array(seen["held"].position_in_base) - holder) < 0.03
+    lowest = min(seen.values(), key=lambda corner: corner.position_in_base[2])
+    assert lowest.name == "opposite"
+    assert lowest.visible
