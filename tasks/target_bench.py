@@ -27,7 +27,6 @@ from typing import Any
 
 import numpy as np
 from unfold_towel.configs.cell import CellConfig
-from unfold_towel.geometry import FloatArray
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, sim_cell
 from unfold_towel.robots.sim.truth import CORNER_NAMES
 from unfold_towel.tasks.episode_bench import planner_for
@@ -78,30 +77,23 @@ class _Scorer(TaskObserver):
 
     def inferred(self, step: StepRecord) -> None:
         world = self.world
-        towel = world.cloth.towel
-        corners = np.array(
-            [[towel.width_m * (k & 1), towel.height_m * ((k >> 1) & 1)] for k in range(4)]
-        )
         holder = self.task.holder
         held = world.judge().corners_held[holder]
-        vertices = world.cloth.vertices()
-
-        def on_towel(point_in_base: FloatArray) -> FloatArray:
-            nearest = int(np.argmin(np.linalg.norm(vertices - point_in_base, axis=1)))
-            result: FloatArray = np.linalg.norm(corners - world.towel_ab[nearest], axis=1)
-            return result
-
         distances: list[float] = []
         lowest = None
         visible = False
         if held is not None:
+            seen = world.corners_seen()
+            corners = np.array([corner.towel_ab for corner in seen])
+            vertices = world.cloth.vertices()
             k = CORNER_NAMES.index(held)
             neighbours = [k ^ 1, k ^ 2]
-            seen = world.corners_seen()
             visible = any(seen[j].visible for j in neighbours)
             free = [j for j in range(4) if j != k]
             for candidate in step.candidates:
-                to_corners = on_towel(np.asarray(candidate.point_in_base))
+                # Where a pinch there would close: the cloth nearest the point.
+                nearest = np.argmin(np.linalg.norm(vertices - candidate.point_in_base, axis=1))
+                to_corners = np.linalg.norm(corners - world.towel_ab[nearest], axis=1)
                 if candidate.handover:
                     lowest = float(to_corners[free].min())
                 else:

@@ -29,9 +29,9 @@ from unfold_towel.robots.safety import GuardedArm
 from unfold_towel.robots.sim.cloth import TIMESTEP_S, ClothWorld
 from unfold_towel.robots.sim.depth_camera import capture, composite, render_ideal, room_view
 from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_from_point, hang_towel
-from unfold_towel.robots.sim.physics_source import moving_scene
-from unfold_towel.robots.sim.towel import Corner, TowelSpec
-from unfold_towel.robots.sim.truth import CornerTruth, corner_truths
+from unfold_towel.robots.sim.physics_source import moving_scene, seen_corners
+from unfold_towel.robots.sim.towel import TowelSpec
+from unfold_towel.robots.sim.truth import CornerTruth
 from unfold_towel.robots.sim.wrist_sensor import WristSensors
 
 ARM_RATE_HZ = 1000.0
@@ -316,18 +316,14 @@ class SimWorld:
         visibility in the camera's noise-free view now: for judging only, like
         :meth:`judge`."""
         camera = self.config.camera
-        camera_in_base = camera.pose_in_base.matrix
-        intrinsics = camera.camera_info.intrinsics
         held = self.hanging.held
         moving = render_ideal(
-            moving_scene(self.cloth, self.config, held), camera_in_base, intrinsics
+            moving_scene(self.cloth, self.config, held),
+            camera.pose_in_base.matrix,
+            camera.camera_info.intrinsics,
         )
         view = composite(room_view(self.config), moving)
-        towel = self.cloth.towel
-        vertices = self.cloth.vertices()
-        corners = vertices[[towel.corner_vertex(Corner(held.value ^ k)) for k in range(4)]]
-        size = (towel.width_m, towel.height_m)
-        return corner_truths(corners, size, view.towel_ab, camera_in_base, intrinsics)
+        return seen_corners(self.cloth, self.config, held, view.towel_ab)
 
     def judge(self) -> Judgement:
         towel = self.cloth.towel

@@ -11,6 +11,7 @@ from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_towel
 from unfold_towel.robots.sim.scene import SceneMesh, gripper_mesh
 from unfold_towel.robots.sim.towel import Corner, TowelSpec
 from unfold_towel.robots.sim.truth import (
+    CornerTruth,
     FrameTruth,
     SimulatedFrame,
     corner_truths,
@@ -51,6 +52,23 @@ def moving_scene(world: ClothWorld, cell: CellConfig, held: Corner) -> SceneMesh
     return SceneMesh.merge(parts)
 
 
+def seen_corners(
+    world: ClothWorld, cell: CellConfig, held: Corner, view_towel_ab: np.ndarray
+) -> tuple[CornerTruth, ...]:
+    """The four corners, named from ``held``, with their visibility in a rendered view's
+    per-pixel towel coordinates."""
+    camera = cell.camera
+    towel = world.towel
+    corners = world.vertices()[[towel.corner_vertex(Corner(held.value ^ k)) for k in range(4)]]
+    return corner_truths(
+        corners,
+        (towel.width_m, towel.height_m),
+        view_towel_ab,
+        camera.pose_in_base.matrix,
+        camera.camera_info.intrinsics,
+    )
+
+
 def observe(
     world: ClothWorld, cell: CellConfig, held: Corner, rng: np.random.Generator
 ) -> SimulatedFrame:
@@ -62,8 +80,6 @@ def observe(
     view = composite(room_view(cell), moving)
     frame = capture(view, camera, rng, world.time_s)
     towel = world.towel
-    vertices = world.vertices()
-    corners = vertices[[towel.corner_vertex(Corner(held.value ^ k)) for k in range(4)]]
     edges = rendered_edges(view, (towel.width_m, towel.height_m), towel.spacing_m, intrinsics)
     truth = FrameTruth(
         towel_size_m=(towel.width_m, towel.height_m),
@@ -71,9 +87,7 @@ def observe(
         gripper_pixel=project_point(
             world.gripper_pose(cell.hold.arm)[:3, 3], camera_in_base, intrinsics
         ),
-        corners=corner_truths(
-            corners, (towel.width_m, towel.height_m), view.towel_ab, camera_in_base, intrinsics
-        ),
+        corners=seen_corners(world, cell, held, view.towel_ab),
         towel_ab=view.towel_ab.astype(np.float32),
         edges=tuple(edges),
         junctions=edge_junctions(edges),
