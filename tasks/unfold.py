@@ -15,6 +15,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from contextlib import suppress
+from dataclasses import replace
 from enum import Enum
 
 import numpy as np
@@ -34,7 +35,7 @@ from unfold_towel.perception.segmentation import BoolImage
 from unfold_towel.robots.interface import Cell, Motion, MotionStatus
 from unfold_towel.tasks.approach import approach_directions
 from unfold_towel.tasks.hold import tcp_in_camera
-from unfold_towel.tasks.infer import Inference, analyse_perceived, perceive
+from unfold_towel.tasks.infer import Inference, Perceived, analyse_perceived, perceive
 from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
@@ -413,9 +414,11 @@ class UnfoldTask:
                 self._candidates = self._untried_first(self._candidates)
                 if not self._own_hold and self.grasps < self.max_regrasps:
                     # Only with a grasp to spare after it; the others stay behind it, for
-                    # a lowest point out of reach.
+                    # a lowest point out of reach. A corner tip over a layer is taken
+                    # before it: that is a corner far more often than not.
                     with suppress(PerceptionError):
                         self._candidates.insert(0, self._lowest(step))
+                    self._candidates = self._tip(perceived, frame) + self._candidates
         except PerceptionError as error:
             step.outcome = str(error)
             return self._capture_failed(str(error))
@@ -442,6 +445,20 @@ class UnfoldTask:
         if not self._candidates:
             return self._capture_failed("no pinchable point in view")
         return State.PLAN, f"{len(self._candidates)} grasp candidates"
+
+    def _tip(self, perceived: Perceived, frame: DepthFrame) -> list[Candidate]:
+        """The likeliest corner in view, when it is a tip over a layer and not tried yet:
+        grasped from a handed hold before the lowest point. On development frames such a
+        tip was a corner next to the held one far more often than any other candidate,
+        and taking it saves the grasp the lowest point costs whenever the towel then
+        spreads; when it does not, the free gripper keeps the tip as the new corner held,
+        as it would the lowest point."""
+        tips = [c for c in perceived.corners[:1] if c.group == "square_over_cloth"]
+        return [
+            replace(candidate, source=f"{candidate.source}, a tip", handover_unless_spread=True)
+            for candidate in self._corner_candidates(tips, frame)
+            if not self._was_tried(candidate)
+        ]
 
     def _lowest(self, step: StepRecord) -> Candidate:
         assert step.frame is not None
@@ -855,7 +872,7 @@ class UnfoldTask:
         if self.strategy is Strategy.LOWEST_POINT:
             self._grip(self.holder, close=False)
             return State.HANDOVER, f"{step.outcome}; {self.holder} lets go, {self.free} holds"
-        if fold_only_at_holder(check):
+        if fold_only_at_holder(check) or (self._chosen and self._chosen.handover_unless_spread):
             self._grip(self.holder, close=False)
             return State.HANDOVER, (
                 f"{step.outcome}; a fold hangs from the {self.holder} gripper: it lets go, "
@@ -868,13 +885,11 @@ class UnfoldTask:
     def _untried_first(self, candidates: list[Candidate]) -> list[Candidate]:
         """Points grasped before, that the towel fell back to, after the others: kept,
         since they may be all there is, but not tried first again and again."""
-        holder = self._holder_xyz()
+        return sorted(candidates, key=self._was_tried)
 
-        def tried(candidate: Candidate) -> bool:
-            offset = candidate.point_in_base - holder
-            return any(np.linalg.norm(offset - t) <= TRIED_WITHIN_M for t in self._tried)
-
-        return sorted(candidates, key=tried)
+    def _was_tried(self, candidate: Candidate) -> bool:
+        offset = candidate.point_in_base - self._holder_xyz()
+        return any(np.linalg.norm(offset - t) <= TRIED_WITHIN_M for t in self._tried)
 
     def _holder_xyz(self) -> FloatArray:
         return self.model.tcp_pose(self._q_cell(), self.holder)[:3, 3]
