@@ -144,6 +144,45 @@ class _PinchedAfterHandover(TaskObserver):
             }
 
 
+class _JudgeAtSpread(TaskObserver):
+    """Ground truth when the free gripper, holding what it took for a corner, starts the
+    spread."""
+
+    def __init__(self) -> None:
+        self.world: SimWorld | None = None
+        self.verdicts: list[Judgement] = []
+
+    def transition(self, transition: Transition) -> None:
+        if transition.target is State.SPREAD and self.world is not None:
+            self.verdicts.append(self.world.judge())
+
+
+def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_point(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """Seed 0, a clean hang, with a grasp to spare for the lowest point: the first frame
+    shows a neighbouring corner as a tip over a layer, and the first grasp takes it, not
+    the lowest point. Whatever the spread check then says, the tip stays held: the towel
+    is unfolded, or the holder lets go and the tip is the corner held from then on."""
+    judge = _JudgeAtSpread()
+    outcome, _ = run_scenario(
+        config,
+        planner,
+        seed=0,
+        max_regrasps=1,
+        style="clean",
+        observers=[judge],
+        on_world=lambda world: setattr(judge, "world", world),
+    )
+    path = _path(outcome)
+    first = outcome.transitions[path.index(("plan", "reach"))]
+    assert "a tip" in first.reason, first.reason
+    assert judge.verdicts[0].corners_held["left"] == "held"
+    assert judge.verdicts[0].corners_held["right"] in ("neighbour_a", "neighbour_b")
+    verdict = path[path.index(("stretch", "verify")) + 1]
+    assert verdict in (("verify", "done"), ("verify", "handover")), verdict
+
+
 def test_a_corner_handed_over_with_a_fold_pinched_in_is_let_go_for_the_lowest_point(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
