@@ -115,16 +115,18 @@ def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open
     assert outcome.state is State.DONE
 
 
-class _JudgeAtStep(TaskObserver):
-    """Ground truth at every step's frame, the one the task infers from (not the frames
-    that only tell whether the towel still moves)."""
+class _JudgeOnEntering(TaskObserver):
+    """Ground truth whenever the task enters ``state``: INFER for every step's frame (the
+    one the task infers from, not the frames that only tell whether the towel still
+    moves), SPREAD for what the free gripper holds when it starts a spread."""
 
-    def __init__(self) -> None:
+    def __init__(self, state: State) -> None:
+        self.state = state
         self.world: SimWorld | None = None
         self.verdicts: list[Judgement] = []
 
     def transition(self, transition: Transition) -> None:
-        if transition.target is State.INFER and self.world is not None:
+        if transition.target is self.state and self.world is not None:
             self.verdicts.append(self.world.judge())
 
 
@@ -144,19 +146,6 @@ class _PinchedAfterHandover(TaskObserver):
             }
 
 
-class _JudgeAtSpread(TaskObserver):
-    """Ground truth when the free gripper, holding what it took for a corner, starts the
-    spread."""
-
-    def __init__(self) -> None:
-        self.world: SimWorld | None = None
-        self.verdicts: list[Judgement] = []
-
-    def transition(self, transition: Transition) -> None:
-        if transition.target is State.SPREAD and self.world is not None:
-            self.verdicts.append(self.world.judge())
-
-
 def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_point(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
@@ -164,7 +153,7 @@ def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_po
     shows a neighbouring corner as a tip over a layer, and the first grasp takes it, not
     the lowest point. Whatever the spread check then says, the tip stays held: the towel
     is unfolded, or the holder lets go and the tip is the corner held from then on."""
-    judge = _JudgeAtSpread()
+    judge = _JudgeOnEntering(State.SPREAD)
     outcome, _ = run_scenario(
         config,
         planner,
@@ -221,7 +210,7 @@ def test_a_corner_handed_over_with_a_fold_pinched_in_is_let_go_for_the_lowest_po
 def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
-    judge = _JudgeAtStep()
+    judge = _JudgeOnEntering(State.INFER)
     outcome, _ = run_scenario(
         config,
         planner,
