@@ -454,10 +454,11 @@ class UnfoldTask:
         spreads; when it does not, the free gripper keeps the tip as the new corner held,
         as it would the lowest point."""
         tips = [c for c in perceived.corners[:1] if c.group == "square_over_cloth"]
+        holder = self._holder_xyz()
         return [
             replace(candidate, source=f"{candidate.source}, a tip", handover_unless_spread=True)
             for candidate in self._corner_candidates(tips, frame)
-            if not self._was_tried(candidate)
+            if not self._was_tried(candidate, holder)
         ]
 
     def _lowest(self, step: StepRecord) -> Candidate:
@@ -872,11 +873,15 @@ class UnfoldTask:
         if self.strategy is Strategy.LOWEST_POINT:
             self._grip(self.holder, close=False)
             return State.HANDOVER, f"{step.outcome}; {self.holder} lets go, {self.free} holds"
-        if fold_only_at_holder(check) or (self._chosen and self._chosen.handover_unless_spread):
+        why = None
+        if fold_only_at_holder(check):
+            why = f"a fold hangs from the {self.holder} gripper"
+        elif self._chosen is not None and self._chosen.handover_unless_spread:
+            why = f"the {self.free} gripper holds a corner tip, the {self.holder} a handed hold"
+        if why is not None:
             self._grip(self.holder, close=False)
             return State.HANDOVER, (
-                f"{step.outcome}; a fold hangs from the {self.holder} gripper: it lets go, "
-                f"{self.free} holds"
+                f"{step.outcome}; {why}: {self.holder} lets go, {self.free} holds"
             )
         self._after_return = State.CAPTURE
         self._start_release()
@@ -885,10 +890,11 @@ class UnfoldTask:
     def _untried_first(self, candidates: list[Candidate]) -> list[Candidate]:
         """Points grasped before, that the towel fell back to, after the others: kept,
         since they may be all there is, but not tried first again and again."""
-        return sorted(candidates, key=self._was_tried)
+        holder = self._holder_xyz()
+        return sorted(candidates, key=lambda candidate: self._was_tried(candidate, holder))
 
-    def _was_tried(self, candidate: Candidate) -> bool:
-        offset = candidate.point_in_base - self._holder_xyz()
+    def _was_tried(self, candidate: Candidate, holder_xyz: FloatArray) -> bool:
+        offset = candidate.point_in_base - holder_xyz
         return any(np.linalg.norm(offset - t) <= TRIED_WITHIN_M for t in self._tried)
 
     def _holder_xyz(self) -> FloatArray:

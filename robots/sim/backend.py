@@ -27,9 +27,9 @@ from unfold_towel.geometry import JointConfiguration
 from unfold_towel.robots.interface import Arm, Cell, Gripper, JointState, MotionStatus, Wrench
 from unfold_towel.robots.safety import GuardedArm
 from unfold_towel.robots.sim.cloth import TIMESTEP_S, ClothWorld
-from unfold_towel.robots.sim.depth_camera import capture, composite, render_ideal, room_view
+from unfold_towel.robots.sim.depth_camera import capture
 from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_from_point, hang_towel
-from unfold_towel.robots.sim.physics_source import moving_scene, seen_corners
+from unfold_towel.robots.sim.physics_source import cell_view, seen_corners
 from unfold_towel.robots.sim.towel import TowelSpec
 from unfold_towel.robots.sim.truth import CornerTruth
 from unfold_towel.robots.sim.wrist_sensor import WristSensors
@@ -291,13 +291,8 @@ class SimWorld:
         if "camera_timeout" in faults:
             self.advance(timeout_s)
             raise HardwareError(f"depth camera: no frame within {timeout_s:.1f} s")
-        camera = self.config.camera
-        camera_in_base = camera.pose_in_base.matrix
-        intrinsics = camera.camera_info.intrinsics
-        moving = render_ideal(
-            moving_scene(self.cloth, self.config, self.hanging.held), camera_in_base, intrinsics
-        )
-        frame = capture(composite(room_view(self.config), moving), camera, self.rng, self.time_s)
+        view = cell_view(self.cloth, self.config, self.hanging.held)
+        frame = capture(view, self.config.camera, self.rng, self.time_s)
         if "empty_frame" in faults:
             frame = DepthFrame(
                 np.zeros_like(frame.depth_m),
@@ -315,14 +310,8 @@ class SimWorld:
         """The four corners (CORNER_NAMES, named from the corner handed over) with their
         visibility in the camera's noise-free view now: for judging only, like
         :meth:`judge`."""
-        camera = self.config.camera
         held = self.hanging.held
-        moving = render_ideal(
-            moving_scene(self.cloth, self.config, held),
-            camera.pose_in_base.matrix,
-            camera.camera_info.intrinsics,
-        )
-        view = composite(room_view(self.config), moving)
+        view = cell_view(self.cloth, self.config, held)
         return seen_corners(self.cloth, self.config, held, view.towel_ab)
 
     def judge(self) -> Judgement:

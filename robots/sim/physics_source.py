@@ -5,7 +5,13 @@ from __future__ import annotations
 import numpy as np
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.cloth import ClothWorld
-from unfold_towel.robots.sim.depth_camera import capture, composite, render_ideal, room_view
+from unfold_towel.robots.sim.depth_camera import (
+    IdealView,
+    capture,
+    composite,
+    render_ideal,
+    room_view,
+)
 from unfold_towel.robots.sim.edge_truth import edge_junctions, rendered_edges
 from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_towel
 from unfold_towel.robots.sim.scene import SceneMesh, gripper_mesh
@@ -52,6 +58,15 @@ def moving_scene(world: ClothWorld, cell: CellConfig, held: Corner) -> SceneMesh
     return SceneMesh.merge(parts)
 
 
+def cell_view(world: ClothWorld, cell: CellConfig, held: Corner) -> IdealView:
+    """The cell's camera view, noise-free: the room, then the towel and the grippers."""
+    camera = cell.camera
+    moving = render_ideal(
+        moving_scene(world, cell, held), camera.pose_in_base.matrix, camera.camera_info.intrinsics
+    )
+    return composite(room_view(cell), moving)
+
+
 def seen_corners(
     world: ClothWorld, cell: CellConfig, held: Corner, view_towel_ab: np.ndarray
 ) -> tuple[CornerTruth, ...]:
@@ -76,8 +91,7 @@ def observe(
     camera = cell.camera
     camera_in_base = camera.pose_in_base.matrix
     intrinsics = camera.camera_info.intrinsics
-    moving = render_ideal(moving_scene(world, cell, held), camera_in_base, intrinsics)
-    view = composite(room_view(cell), moving)
+    view = cell_view(world, cell, held)
     frame = capture(view, camera, rng, world.time_s)
     towel = world.towel
     edges = rendered_edges(view, (towel.width_m, towel.height_m), towel.spacing_m, intrinsics)
