@@ -22,9 +22,14 @@ from typing import Any
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import CellConfig
-from unfold_towel.robots.sim.backend import SimWorld, sim_cell
+from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, sim_cell
 from unfold_towel.tasks.states import State
 from unfold_towel.tasks.unfold import Strategy, UnfoldTask
+
+NEAR_MISS_M = 0.10
+"""A false DONE whose grippers both pinch cloth within this of a corner, one of them
+beyond NEIGHBOUR_WITHIN_M, is a near miss: spread, a towel held a few centimetres from
+its corner looks much like one held by it."""
 
 
 @dataclass(frozen=True)
@@ -42,6 +47,8 @@ class Episode:
     """How the scenario's towel hung at the start (ground truth, for reading the figures)."""
     corners_held: dict[str, str | None]
     """Ground truth at the end: per arm, the corner its gripper pinches within 5 cm."""
+    corner_distance_m: dict[str, float | None]
+    """Ground truth at the end: per arm, how near a corner the cloth it pinches comes."""
     regrasps: int
     episode_s: float
     """Simulated cell time from the first capture to the end."""
@@ -79,6 +86,7 @@ def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
         believed=outcome.state is State.DONE,
         style=world.hanging.style.value,
         corners_held=judgement.corners_held,
+        corner_distance_m=judgement.corner_distance_m,
         regrasps=outcome.regrasps,
         episode_s=outcome.duration_s,
         wall_s=time.perf_counter() - started,
@@ -105,6 +113,7 @@ def _run(job: _Job) -> Episode:
             believed=False,
             style="",
             corners_held={},
+            corner_distance_m={},
             regrasps=0,
             episode_s=0.0,
             wall_s=0.0,
@@ -120,6 +129,9 @@ def summarise(episodes: list[Episode]) -> dict[str, Any]:
         "median_episode_s": round(statistics.median(e.episode_s for e in episodes), 2),
         "believed_unfolded_rate": round(sum(e.believed for e in episodes) / len(episodes), 4),
         "false_unfolded": sum(e.believed and not e.unfolded for e in episodes),
+        "false_unfolded_near_miss": sum(
+            e.believed and not e.unfolded and _near_miss(e) for e in episodes
+        ),
         "results": dict(Counter(e.result for e in episodes)),
         "median_wall_s": round(statistics.median(e.wall_s for e in episodes), 1),
         "by_style": {
@@ -133,6 +145,15 @@ def summarise(episodes: list[Episode]) -> dict[str, Any]:
             for style in sorted({e.style for e in episodes})
         },
     }
+
+
+def _near_miss(episode: Episode) -> bool:
+    distances = list(episode.corner_distance_m.values())
+    return (
+        len(distances) == 2
+        and all(d is not None and d <= NEAR_MISS_M for d in distances)
+        and any(d is not None and d > NEIGHBOUR_WITHIN_M for d in distances)
+    )
 
 
 def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -> dict[str, Any]:
@@ -165,6 +186,10 @@ def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) 
                 "regrasps": a.regrasps,
                 "reason": a.reason,
                 "corners_held": a.corners_held,
+                "corner_distance_m": {
+                    arm: None if d is None else round(d, 3)
+                    for arm, d in a.corner_distance_m.items()
+                },
                 "baseline": b.result,
                 "baseline_unfolded": b.unfolded,
                 "baseline_reason": b.reason,

@@ -86,6 +86,10 @@ class Judgement:
 
     corners_held: dict[str, str | None]
     """Per arm, the towel corner ("held", "neighbour_a", ...) its gripper pinches, if any."""
+    corner_distance_m: dict[str, float | None]
+    """Per arm, how far on the towel the cloth its gripper pinches comes to the nearest
+    corner (None with nothing pinched): a grasp a few centimetres beyond NEIGHBOUR_WITHIN_M
+    is a near miss, which a spread towel can hide."""
     neighbours_held: bool
     """Two neighbouring corners held, at least SPREAD_FRACTION of their side apart."""
     unfolded: bool
@@ -320,14 +324,16 @@ class SimWorld:
         corners_ab = np.array([[0.0, 0.0], [size[0], 0.0], [0.0, size[1]], size])
         names = ("held", "neighbour_a", "neighbour_b", "opposite")
         held: dict[str, str | None] = {}
+        nearest: dict[str, float | None] = {}
         for arm in self.config.arms:
             pinched = self.cloth.pinched(arm)
-            held[arm] = None
+            held[arm] = nearest[arm] = None
             if len(pinched):
                 distance = np.linalg.norm(
                     self.towel_ab[pinched][:, None, :] - corners_ab[None], axis=2
                 ).min(axis=0)
                 k = int(np.argmin(distance))
+                nearest[arm] = float(distance[k])
                 held[arm] = names[k] if distance[k] <= NEIGHBOUR_WITHIN_M else None
         spread = hangs_open = False
         left, right = held.get("left"), held.get("right")
@@ -349,7 +355,7 @@ class SimWorld:
         on_floor = not any(self.holding(arm) for arm in self.config.arms) or bool(
             vertices[:, 2].max() < 0.05
         )
-        return Judgement(held, spread, spread and hangs_open, on_floor)
+        return Judgement(held, nearest, spread, spread and hangs_open, on_floor)
 
 
 class SimArm:

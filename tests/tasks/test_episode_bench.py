@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from unfold_towel.configs.cell import CellConfig, SimConfig, TaskConfig
-from unfold_towel.tasks.episode_bench import run_episode_bench
+from unfold_towel.tasks.episode_bench import Episode, run_episode_bench, summarise
 
 
 def test_bench_runs_both_strategies_on_the_same_seeds(config: CellConfig) -> None:
@@ -25,4 +25,36 @@ def test_bench_runs_both_strategies_on_the_same_seeds(config: CellConfig) -> Non
     for row in result["per_seed"]:
         assert row["style"] == "clean"
         assert set(row["corners_held"]) == set(config.arms)
+        assert set(row["corner_distance_m"]) == set(config.arms)
     assert result["max_regrasps"] == 1
+
+
+def _done(distances: dict[str, float | None], unfolded: bool) -> Episode:
+    return Episode(
+        seed=0,
+        strategy="topology",
+        result="done",
+        unfolded=unfolded,
+        neighbours_held=unfolded,
+        believed=True,
+        style="clean",
+        corners_held={},
+        corner_distance_m=distances,
+        regrasps=1,
+        episode_s=30.0,
+        wall_s=60.0,
+        reason="",
+    )
+
+
+def test_a_false_done_a_few_centimetres_from_a_corner_counts_as_a_near_miss() -> None:
+    summary = summarise(
+        [
+            _done({"left": 0.0, "right": 0.09}, unfolded=False),  # near miss
+            _done({"left": 0.0, "right": 0.30}, unfolded=False),  # mid-side: no near miss
+            _done({"left": 0.0, "right": 0.02}, unfolded=False),  # corners, not open
+            _done({"left": 0.0, "right": 0.0}, unfolded=True),
+        ]
+    )
+    assert summary["false_unfolded"] == 3
+    assert summary["false_unfolded_near_miss"] == 1

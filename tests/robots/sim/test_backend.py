@@ -67,7 +67,13 @@ def test_the_towel_hangs_from_gripper_a_and_a_capture_sees_it(
     assert frame.depth_m.shape == (480, 640)
     towel_depth = (frame.depth_m > 1.2) & (frame.depth_m < 1.9)  # the towel, 1.55 m away
     assert np.count_nonzero(towel_depth) > 2000
-    assert world.judge().corners_held == {"left": "held", "right": None}
+    judgement = world.judge()
+    assert judgement.corners_held == {"left": "held", "right": None}
+    # Gripper A is handed the towel by its corner: the cloth it pinches starts there.
+    left = judgement.corner_distance_m["left"]
+    assert left is not None
+    assert left < 0.01
+    assert judgement.corner_distance_m["right"] is None
 
 
 def test_the_wrist_sensor_feels_the_towel_s_weight_and_its_own_offset(
