@@ -48,9 +48,17 @@ TABLE_MARGIN_M = 0.03
 """Points this close to the stand are the stand: its face, 2 m from the camera, reads
 about a centimetre off, and a camera to one side sees it beside a long spread."""
 BOTTOM_BINS = 10
-BOTTOM_UNEVEN_FRACTION = 0.15
-"""Between the outermost bins, the towel's lowest point may vary by this fraction of its
-greatest depth below the grippers."""
+BOTTOM_SLICES = 5
+BOTTOM_UNEVEN_M = 0.04
+"""Between the outermost bins, the towel's lowest point may vary by this much. A free
+grasp a distance e down the side from its corner hangs that side of the towel about e
+higher and turns the towel with it: the bottom steps by about e, whatever the towel's
+size. A corner counts as held within 5 cm (the judge's), and the inner bins see about
+four fifths of the step. On development episodes that ended DONE (scratch, seeds
+2082-2099, 2140-2169 and 2260-2268), the 12 that ground truth had open were level within
+2.4 cm; the 5 with a gripper holding no corner stepped 5.9-7.3 cm (two looked at: the
+side held 9 cm below the corner), and the check's old limit, 15% of the depth, passed
+them all."""
 MAX_ASPECT = 2.0
 """Towels are taken to be at most twice as long as wide (bath towels are about 1:2)."""
 MIN_DEPTH_FRACTION = 0.7 / MAX_ASPECT
@@ -138,7 +146,7 @@ class SpreadCheck:
     outside_fraction: float
     depth_m: float = 0.0
     """The towel's median depth below the line between the grippers."""
-    bottom_uneven_fraction: float = 1.0
+    bottom_uneven_m: float = float("inf")
     inner: InnerEdges | None = None
     spread_but_for_folds: bool = False
     """Every test passed but the one for folds: held by its corners, the towel would
@@ -396,7 +404,7 @@ def check_spread(
     outline = (
         fraction >= TOP_STRAIGHT_FRACTION
         and outside <= OUTSIDE_FRACTION
-        and uneven <= BOTTOM_UNEVEN_FRACTION
+        and uneven <= BOTTOM_UNEVEN_M
         and depth >= MIN_DEPTH_FRACTION * apart
         and (hang_m is None or spans >= MIN_DIAGONAL_FRACTION * hang_m)
     )
@@ -409,7 +417,7 @@ def check_spread(
     reason = (
         f"grippers {apart:.2f} m apart, top edge straight over {fraction:.0%}, "
         f"{outside:.1%} of the cloth beyond the grippers, hanging {depth:.2f} m below "
-        f"them with a bottom uneven by {uneven:.0%} of its depth"
+        f"them with a bottom level within {uneven * 100:.1f} cm"
     )
     if hang_m is not None:
         reason += f", spanning {spans:.2f} m of the {hang_m:.2f} m it hung from a corner"
@@ -434,17 +442,24 @@ def _bottom(
     s_b: float,
 ) -> tuple[float, float]:
     """The towel's median depth below the line between the grippers, across the span
-    between them, and how uneven its bottom is (a bin with no cloth counts as depth 0)."""
-    edges = np.linspace(s_a, s_b, BOTTOM_BINS + 1)
+    between them, and how far its bottom varies between the outermost bins (a bin with
+    no cloth counts as depth 0). A bin's bottom is the median of the lowest points of its
+    BOTTOM_SLICES slices: one column's flying pixels below the bottom, which the sensor
+    leaves there now and then, do not move it."""
+    edges = np.linspace(s_a, s_b, BOTTOM_BINS * BOTTOM_SLICES + 1)
     run = float((b - a) @ lateral) or 1e-9
-    drops = np.zeros(BOTTOM_BINS)
-    for k in range(BOTTOM_BINS):
+    lowest = np.full(BOTTOM_BINS * BOTTOM_SLICES, np.nan)
+    for k in range(len(lowest)):
         inside = (s >= edges[k]) & (s < edges[k + 1])
         if inside.any():
-            t = ((edges[k] + edges[k + 1]) / 2 - float(a @ lateral)) / run
-            drops[k] = a[2] + t * (b[2] - a[2]) - float(towel[inside, 2].min())
-    deepest = float(drops.max())
-    if deepest <= 0.0:
-        return 0.0, 1.0
+            lowest[k] = towel[inside, 2].min()
+    drops = np.zeros(BOTTOM_BINS)
+    for k, bin_lowest in enumerate(lowest.reshape(BOTTOM_BINS, BOTTOM_SLICES)):
+        if np.isfinite(bin_lowest).any():
+            middle = (edges[k * BOTTOM_SLICES] + edges[(k + 1) * BOTTOM_SLICES]) / 2
+            t = (middle - float(a @ lateral)) / run
+            drops[k] = a[2] + t * (b[2] - a[2]) - float(np.nanmedian(bin_lowest))
+    if drops.max() <= 0.0:
+        return 0.0, float("inf")
     inner = drops[1:-1]
-    return float(np.median(drops)), float((inner.max() - inner.min()) / deepest)
+    return float(np.median(drops)), float(inner.max() - inner.min())

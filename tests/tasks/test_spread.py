@@ -33,13 +33,15 @@ def _hanging_sheet(
     depth_m: float,
     centre_y_m: float = 0.0,
     flap_at_y_m: float | None = None,
+    bottom_step_m: float = 0.0,
 ) -> DepthFrame:
     """Depth, through the sensor model, of a flat sheet in the plane x = 0.55 m facing
     the camera, its top edge straight between y = centre +- width/2 at the grippers'
     height, hanging depth_m below; behind it, the front face of the stand the arms sit
     on. With ``flap_at_y_m``, a fold hangs in front of it from the top there, as cloth
     pinched in with the corner does: a triangle from that point, FLAP_M in front,
-    widening inwards to FLAP_WIDTH_M 90% of the way down."""
+    widening inwards to FLAP_WIDTH_M 90% of the way down. With ``bottom_step_m``, the
+    bottom edge rises linearly by that much from the -y side to the +y side."""
     camera = config.camera
     intrinsics = camera.camera_info.intrinsics
     camera_in_base = camera.pose_in_base.matrix
@@ -57,7 +59,8 @@ def _hanging_sheet(
     t = (PLANE_X_M - origin[0]) / rays_base[..., 0]
     hit = origin + t[..., None] * rays_base
     on_sheet = (np.abs(hit[..., 1] - centre_y_m) <= width_m / 2) & (hit[..., 2] <= TOP_Z_M)
-    on_sheet &= hit[..., 2] >= TOP_Z_M - depth_m
+    rise = bottom_step_m * (hit[..., 1] - centre_y_m + width_m / 2) / width_m
+    on_sheet &= hit[..., 2] >= TOP_Z_M - depth_m + rise
     sheet_t = np.where(on_sheet, t, np.inf)
     if flap_at_y_m is not None:
         towards = np.sign(origin[0] - PLANE_X_M)
@@ -91,6 +94,19 @@ def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
     frame = _hanging_sheet(config, 0.4, 0.3)
     check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
     assert check.spread, check.reason
+
+
+@pytest.mark.parametrize(("step_m", "spread"), [(0.02, True), (0.07, False)])
+def test_a_bottom_stepped_like_a_side_held_below_its_corner_is_not_spread(
+    config: CellConfig, step_m: float, spread: bool
+) -> None:
+    """Held 9 cm down the side from its corner, a towel hangs that side about as much
+    higher: its bottom steps by 6-7 cm between the inner bins, however big the towel;
+    held by the corner it hangs level within a few centimetres."""
+    frame = _hanging_sheet(config, 0.6, 0.5, bottom_step_m=step_m)
+    check = check_spread(frame, _tcp(0.3), _tcp(-0.3), True, 0.6, config.table, hang_m=0.78)
+    assert check.spread is spread, check.reason
+    assert check.bottom_uneven_m == pytest.approx(0.8 * step_m, abs=0.01)
 
 
 def test_flying_pixels_below_the_bottom_are_not_cloth(config: CellConfig) -> None:
