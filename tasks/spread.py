@@ -49,16 +49,20 @@ TABLE_MARGIN_M = 0.03
 about a centimetre off, and a camera to one side sees it beside a long spread."""
 BOTTOM_BINS = 10
 BOTTOM_SLICES = 5
-BOTTOM_UNEVEN_M = 0.04
-"""Between the outermost bins, the towel's lowest point may vary by this much. A free
-grasp a distance e down the side from its corner hangs that side of the towel about e
-higher and turns the towel with it: the bottom steps by about e, whatever the towel's
-size. A corner counts as held within 5 cm (the judge's), and the inner bins see about
-four fifths of the step. On development episodes that ended DONE (scratch, seeds
-2082-2099, 2140-2169 and 2260-2268), the 12 that ground truth had open were level within
-2.4 cm; the 5 with a gripper holding no corner stepped 5.9-7.3 cm (two looked at: the
-side held 9 cm below the corner), and the check's old limit, 15% of the depth, passed
-them all."""
+BOTTOM_UNEVEN_FRACTION = 0.15
+"""Between the outermost bins, the towel's bottom may vary by this fraction of its
+greatest depth below the grippers: deeper, it hangs in a V or a slant."""
+BOTTOM_LEVEL_M = 0.05
+"""And by no more than this, for DONE. A free grasp a distance e down the side from its
+corner hangs that side of the towel about e higher and turns the towel with it: the
+bottom steps by about e, whatever the towel's size, and a corner counts as held within
+5 cm (the judge's). A deep towel passes the fraction with a step much larger: on
+development episodes (scratch, the verify frames of seeds 2261-2284), the free gripper
+holding the side 9 cm below the corner left steps of 7.4 and 7.7 cm in towels hanging
+0.46 and 0.55 m, 14% and 13% of their depth, and both ended DONE; three of the four
+towels ground truth had open stepped 0.9-4.4 cm (the fourth, 39 cm, hung slanted).
+A fold pinched in with the holder steps the bottom too, so the holder's letting go
+(:func:`fold_only_at_holder`) does not ask for this."""
 MAX_ASPECT = 2.0
 """Towels are taken to be at most twice as long as wide (bath towels are about 1:2)."""
 MIN_DEPTH_FRACTION = 0.7 / MAX_ASPECT
@@ -146,11 +150,14 @@ class SpreadCheck:
     outside_fraction: float
     depth_m: float = 0.0
     """The towel's median depth below the line between the grippers."""
-    bottom_uneven_m: float = float("inf")
+    bottom_uneven_fraction: float = 1.0
+    bottom_step_m: float = float("inf")
+    """How far the bottom varies between the outermost bins."""
     inner: InnerEdges | None = None
     spread_but_for_folds: bool = False
-    """Every test passed but the one for folds: held by its corners, the towel would
-    hang spread if the cloth pinched in with them fell open."""
+    """Every test passed but the one for folds and perhaps the level bottom's (a fold
+    steps the bottom too): held by its corners, the towel would hang spread if the
+    cloth pinched in with them fell open."""
 
 
 def shortest_side(hang_m: float) -> float:
@@ -399,12 +406,12 @@ def check_spread(
         line_z = a[2] + t * (b[2] - a[2])
         straight.append(bool(abs(towel[inside, 2].max() - line_z) <= TOP_WITHIN_M))
     fraction = float(np.mean(straight)) if straight else 0.0
-    depth, uneven = _bottom(towel, s, a, b, lateral, s_a, s_b)
+    depth, step, uneven = _bottom(towel, s, a, b, lateral, s_a, s_b)
     spans = float(np.hypot(apart, depth))
     outline = (
         fraction >= TOP_STRAIGHT_FRACTION
         and outside <= OUTSIDE_FRACTION
-        and uneven <= BOTTOM_UNEVEN_M
+        and uneven <= BOTTOM_UNEVEN_FRACTION
         and depth >= MIN_DEPTH_FRACTION * apart
         and (hang_m is None or spans >= MIN_DIAGONAL_FRACTION * hang_m)
     )
@@ -413,11 +420,11 @@ def check_spread(
     # is wrong).
     inner = inner_edges(frame, holder_tcp, free_tcp) if outline else None
     folded = inner is None or max(inner.from_holder_m, inner.from_free_m) > FOLD_M
-    spread = outline and not folded
+    spread = outline and step <= BOTTOM_LEVEL_M and not folded
     reason = (
         f"grippers {apart:.2f} m apart, top edge straight over {fraction:.0%}, "
         f"{outside:.1%} of the cloth beyond the grippers, hanging {depth:.2f} m below "
-        f"them with a bottom level within {uneven * 100:.1f} cm"
+        f"them with a bottom uneven by {uneven:.0%} of its depth ({step * 100:.1f} cm)"
     )
     if hang_m is not None:
         reason += f", spanning {spans:.2f} m of the {hang_m:.2f} m it hung from a corner"
@@ -429,7 +436,9 @@ def check_spread(
             f"{inner.from_holder_m:.2f} m hanging from the holder and "
             f"{inner.from_free_m:.2f} m from the other gripper"
         )
-    return SpreadCheck(spread, reason, apart, fraction, outside, depth, uneven, inner, outline)
+    return SpreadCheck(
+        spread, reason, apart, fraction, outside, depth, uneven, step, inner, outline
+    )
 
 
 def _bottom(
@@ -440,12 +449,13 @@ def _bottom(
     lateral: FloatArray,
     s_a: float,
     s_b: float,
-) -> tuple[float, float]:
+) -> tuple[float, float, float]:
     """The towel's median depth below the line between the grippers, across the span
-    between them, and how far its bottom varies between the outermost bins (a bin with
-    no cloth counts as depth 0). A bin's bottom is the median of the lowest points of its
-    BOTTOM_SLICES slices: one column's flying pixels below the bottom, which the sensor
-    leaves there now and then, do not move it."""
+    between them, and how far its bottom varies between the outermost bins, in metres
+    and as a fraction of its greatest depth (a bin with no cloth counts as depth 0). A
+    bin's bottom is the median of the lowest points of its BOTTOM_SLICES slices: one
+    column's flying pixels below the bottom, which the sensor leaves there now and then,
+    do not move it."""
     edges = np.linspace(s_a, s_b, BOTTOM_BINS * BOTTOM_SLICES + 1)
     run = float((b - a) @ lateral) or 1e-9
     lowest = np.full(BOTTOM_BINS * BOTTOM_SLICES, np.nan)
@@ -459,7 +469,9 @@ def _bottom(
             middle = (edges[k * BOTTOM_SLICES] + edges[(k + 1) * BOTTOM_SLICES]) / 2
             t = (middle - float(a @ lateral)) / run
             drops[k] = a[2] + t * (b[2] - a[2]) - float(np.nanmedian(bin_lowest))
-    if drops.max() <= 0.0:
-        return 0.0, float("inf")
+    deepest = float(drops.max())
+    if deepest <= 0.0:
+        return 0.0, float("inf"), 1.0
     inner = drops[1:-1]
-    return float(np.median(drops)), float(inner.max() - inner.min())
+    step = float(inner.max() - inner.min())
+    return float(np.median(drops)), step, step / deepest

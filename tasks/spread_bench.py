@@ -5,8 +5,10 @@ check fooled by a towel held at the wrong point is a false success on a real
 cell. Here the free gripper is sent, from simulation ground truth, to a chosen
 point of a towel hanging from a corner: a neighbouring corner (the one case
 that should pass), a point on a side a hand's width short of it, the opposite
-corner (what lowest-point regrasping takes), a point midway along a side, or
-a point inside the towel. Then, as the task would (carrying the towel into
+corner (what lowest-point regrasping takes), a point midway along a side, a
+point inside the towel, or a point round the neighbouring corner, a hand's width
+down the next side (the near miss grasps of corners in view most often make).
+Then, as the task would (carrying the towel into
 reach first when it must), it spreads the towel level with the holder, lets it
 settle, stretches it slowly towards a side length believed from a noisy
 estimate until the wrist sensor says the cloth pulls taut, lets it settle
@@ -43,7 +45,7 @@ from unfold_towel.tasks.spread import (
 )
 from unfold_towel.tasks.unfold import TICK_S
 
-CASES = ("neighbour", "short_of_corner", "opposite", "mid_side", "inside")
+CASES = ("neighbour", "short_of_corner", "opposite", "mid_side", "inside", "past_corner")
 TAUT_TOP_OUTSIDE_FRACTION = 0.03
 """The baseline check's allowance for cloth beyond the grippers."""
 
@@ -79,6 +81,9 @@ def _target_ab(case: str, size: np.ndarray, rng: np.random.Generator) -> tuple[n
         along[side] = length
     elif case == "short_of_corner":
         along[side] = length - rng.uniform(0.07, 0.12)
+    elif case == "past_corner":  # round the corner, down the next side
+        along[side] = length
+        along[1 - side] = rng.uniform(0.07, 0.12)
     elif case == "mid_side":
         along[side] = rng.uniform(0.3, 0.7) * length
     elif case == "opposite":

@@ -96,17 +96,19 @@ def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
     assert check.spread, check.reason
 
 
-@pytest.mark.parametrize(("step_m", "spread"), [(0.02, True), (0.07, False)])
+@pytest.mark.parametrize(("step_m", "spread"), [(0.02, True), (0.09, False)])
 def test_a_bottom_stepped_like_a_side_held_below_its_corner_is_not_spread(
     config: CellConfig, step_m: float, spread: bool
 ) -> None:
     """Held 9 cm down the side from its corner, a towel hangs that side about as much
-    higher: its bottom steps by 6-7 cm between the inner bins, however big the towel;
-    held by the corner it hangs level within a few centimetres."""
+    higher: its bottom steps by 6-7 cm between the inner bins (seven tenths of the
+    span), within 15% of a depth like this one's; held by the corner it hangs level
+    within a few centimetres."""
     frame = _hanging_sheet(config, 0.6, 0.5, bottom_step_m=step_m)
     check = check_spread(frame, _tcp(0.3), _tcp(-0.3), True, 0.6, config.table, hang_m=0.78)
     assert check.spread is spread, check.reason
-    assert check.bottom_uneven_m == pytest.approx(0.8 * step_m, abs=0.01)
+    assert check.bottom_step_m == pytest.approx(0.7 * step_m, abs=0.01)
+    assert check.bottom_uneven_fraction < 0.15
 
 
 def test_flying_pixels_below_the_bottom_are_not_cloth(config: CellConfig) -> None:
