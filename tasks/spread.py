@@ -456,19 +456,20 @@ def _bottom(
     bin's bottom is the median of the lowest points of its BOTTOM_SLICES slices: one
     column's flying pixels below the bottom, which the sensor leaves there now and then,
     do not move it."""
-    edges = np.linspace(s_a, s_b, BOTTOM_BINS * BOTTOM_SLICES + 1)
+    if s_b <= s_a:
+        return 0.0, float("inf"), 1.0
+    count = BOTTOM_BINS * BOTTOM_SLICES
+    index = np.floor((s - s_a) / (s_b - s_a) * count).astype(int)
+    within = (index >= 0) & (index < count)
+    lowest = np.full(count, np.inf)
+    np.minimum.at(lowest, index[within], towel[within, 2])
+    slices = np.where(np.isfinite(lowest), lowest, np.nan).reshape(BOTTOM_BINS, BOTTOM_SLICES)
+    seen = np.isfinite(slices).any(axis=1)
+    middle = s_a + (np.arange(BOTTOM_BINS) + 0.5) * (s_b - s_a) / BOTTOM_BINS
     run = float((b - a) @ lateral) or 1e-9
-    lowest = np.full(BOTTOM_BINS * BOTTOM_SLICES, np.nan)
-    for k in range(len(lowest)):
-        inside = (s >= edges[k]) & (s < edges[k + 1])
-        if inside.any():
-            lowest[k] = towel[inside, 2].min()
+    line_z = a[2] + (middle - float(a @ lateral)) / run * (b[2] - a[2])
     drops = np.zeros(BOTTOM_BINS)
-    for k, bin_lowest in enumerate(lowest.reshape(BOTTOM_BINS, BOTTOM_SLICES)):
-        if np.isfinite(bin_lowest).any():
-            middle = (edges[k * BOTTOM_SLICES] + edges[(k + 1) * BOTTOM_SLICES]) / 2
-            t = (middle - float(a @ lateral)) / run
-            drops[k] = a[2] + t * (b[2] - a[2]) - float(np.nanmedian(bin_lowest))
+    drops[seen] = line_z[seen] - np.nanmedian(slices[seen], axis=1)
     deepest = float(drops.max())
     if deepest <= 0.0:
         return 0.0, float("inf"), 1.0
