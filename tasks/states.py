@@ -10,6 +10,8 @@ goes HANDOVER (the other gripper lets go), RETURN (that arm home) and PRESENT
 (the new holder lifts the towel to the hold pose). When no target is within the
 free arm's reach, TURN first: the holder's wrist turns the towel half a revolution
 about the vertical, bringing the far side to the free arm, and the step starts over.
+A regrasp TURNs too, after RETURN: the towel falls back into much the same hang once
+let go, and its other face offers other points than the ones that failed.
 A dry run ends PLANNED at the first capture after a pretended command.
 """
 
@@ -73,7 +75,7 @@ TRANSITIONS: dict[State, frozenset[State]] = {
     ),
     State.RELEASE: frozenset({State.RETURN, State.ABORTED}),
     State.RETURN: frozenset(
-        {State.CAPTURE, State.PLAN, State.PRESENT, State.NOT_UNFOLDED, State.ABORTED}
+        {State.CAPTURE, State.PLAN, State.PRESENT, State.TURN, State.NOT_UNFOLDED, State.ABORTED}
     ),
     State.DONE: frozenset(),
     State.PLANNED: frozenset(),

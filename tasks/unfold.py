@@ -574,7 +574,9 @@ class UnfoldTask:
             # Out of reach on this side: turn the far side of the towel to the free arm.
             # The next step sees the towel turned and must not turn it back.
             self._turned_for = step.index + 1
-            return self._start_turn(last)
+            if not self._start_turn():
+                return State.NOT_UNFOLDED, f"no reachable grasp, and the wrist cannot turn ({last})"
+            return State.TURN, f"no target within reach (last: {last}); turning the towel"
         if self.phase == "unfold" and not tried_lowest and self.regrasps < self.max_regrasps:
             # Nothing near a corner is reachable: hang the towel from its opposite corner
             # instead, so that what is hidden at the present grasp point hangs open.
@@ -624,9 +626,10 @@ class UnfoldTask:
             return abort
         return State.CAPTURE, "towel carried into reach and settled"
 
-    def _start_turn(self, why: str) -> tuple[State, str]:
+    def _start_turn(self) -> bool:
         """Turn the holder's last joint (about the vertical for a downward TCP) by half a
-        revolution, the way that stays nearer the middle of its range."""
+        revolution, the way that stays nearer the middle of its range; False when neither
+        way is within its limits."""
         chain = self.model.arms[self.holder]
         q = self._q_cell()
         start = q[chain.q_indices]
@@ -637,12 +640,13 @@ class UnfoldTask:
             if chain.within_limits(goal):
                 options.append(goal)
         if not options:
-            return State.NOT_UNFOLDED, f"no reachable grasp, and the wrist cannot turn ({why})"
+            return False
         goal = min(options, key=lambda g: abs(float(g[-1])))
-        trajectory = self.planner.plan_move(self.holder, goal, q, "turn")
-        self._execute(self.holder, trajectory, "turn")
+        self._execute(self.holder, self.planner.plan_move(self.holder, goal, q, "turn"), "turn")
         self._settle_until = -1.0
-        return State.TURN, f"no target within reach (last: {why}); turning the towel"
+        # Points let go of turn with the towel, about the vertical through the holder.
+        self._tried = [np.array([-t[0], -t[1], t[2]]) for t in self._tried]
+        return True
 
     def _turn(self) -> tuple[State, str] | None:
         settled, abort = self._motion_settled("turn")
@@ -931,4 +935,11 @@ class UnfoldTask:
             self._execute(self.holder, trajectory, "present")
             self._settle_until = -1.0
             return State.PRESENT, f"{self.free} arm home; {self.holder} lifts the towel"
+        if (
+            self._after_return is State.CAPTURE
+            and self.phase == "unfold"
+            and self.strategy is Strategy.TOPOLOGY
+            and self._start_turn()
+        ):
+            return State.TURN, "free arm home; turning the towel to show its other face"
         return self._after_return, "free arm home, cloth settled"

@@ -8,6 +8,7 @@ from typing import Literal
 import numpy as np
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
+from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName, CellConfig, FaultConfig, SimConfig, TaskConfig
 from unfold_towel.frame import DepthFrame
 from unfold_towel.robots.sim.backend import Judgement, SimWorld, sim_cell
@@ -300,6 +301,11 @@ class _GraspsFromHolder(TaskObserver):
         tcp = world.cell.tcp_pose(world.q, holder)[:3, 3]
         self.offsets.append((holder, step.plan.waypoint("grasp").pose.position_in_base - tcp))
 
+    def commanding(self, arm: ArmName, trajectory: ArmTrajectory, what: str) -> None:
+        """A half turn of the holder's wrist turns the points grasped with the towel."""
+        if what == "turn":
+            self.offsets = [(h, o * np.array([-1.0, -1.0, 1.0])) for h, o in self.offsets]
+
 
 def test_a_point_grasped_and_let_go_is_not_grasped_again_first(
     config: CellConfig, planner: GraspPlanner
@@ -326,6 +332,43 @@ def test_a_point_grasped_and_let_go_is_not_grasped_again_first(
     for earlier, later in pairs:
         apart = np.linalg.norm(grasps.offsets[later][1] - grasps.offsets[earlier][1])
         assert apart > TRIED_WITHIN_M, (earlier, later, apart)
+
+
+class _WristAtCaptures(TaskObserver):
+    """The holder's wrist angle at each transition, to see the towel turned."""
+
+    def __init__(self, planner: GraspPlanner) -> None:
+        self.world: SimWorld | None = None
+        self.chain = planner.cell.arms["left"]
+        self.angles: list[tuple[str, str, float]] = []
+
+    def transition(self, transition: Transition) -> None:
+        assert self.world is not None
+        angle = float(self.world.q[self.chain.q_indices][-1])
+        self.angles.append((transition.source.value, transition.target.value, angle))
+
+
+def test_a_grasp_let_go_turns_the_towel_to_its_other_face_before_the_next_look(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """Let go, the towel falls back into much the same hang, so the same frame would
+    offer the same wrong points: the holder turns it half a revolution first. In seed 10
+    the first grasp is let go after its spread check, with the left arm holding."""
+    wrist = _WristAtCaptures(planner)
+    outcome, _ = run_scenario(
+        config,
+        planner,
+        seed=10,
+        max_regrasps=1,
+        observers=[wrist],
+        on_world=lambda world: setattr(wrist, "world", world),
+    )
+    path = _path(outcome)
+    let_go = path.index(("release", "return"))
+    assert path[let_go + 1 : let_go + 3] == [("return", "turn"), ("turn", "capture")], path
+    before = wrist.angles[let_go][2]
+    after = wrist.angles[let_go + 2][2]
+    assert abs(abs(after - before) - np.pi) < 0.01, (before, after)
 
 
 def test_a_towel_slipping_from_the_holder_aborts_safely(
