@@ -312,6 +312,40 @@ def plan_stretch(
     raise PlanningError(errors[-1])
 
 
+HOLDER_STRETCH_M = (0.3, 0.25, 0.2, 0.15, 0.1, 0.05)
+"""How far the holder may draw away from the free gripper, farthest first, when the free
+arm's stretch ends at its reach with the cloth still slack: a towel's long side may be
+longer than one arm can spread it from the hold pose (about 0.8 m in the default cell,
+scratch), and a corner held across such a side would fail the spread check for a sagging
+top edge, not for being the wrong point."""
+
+
+def plan_holder_stretch(
+    planner: GraspPlanner, holder: ArmName, q: JointConfiguration, extra_m: float
+) -> tuple[ArmTrajectory, float]:
+    """The holder slowly on along the line from the free gripper, level and keeping its
+    orientation, by the largest of ``HOLDER_STRETCH_M`` up to ``extra_m`` it reaches;
+    returns the move and that distance."""
+    model = planner.cell
+    free: ArmName = "right" if holder == "left" else "left"
+    holder_tcp, free_tcp = model.tcp_pose(q, holder), model.tcp_pose(q, free)
+    away = holder_tcp[:3, 3] - free_tcp[:3, 3]
+    away[2] = 0.0
+    away /= max(float(np.linalg.norm(away)), 1e-9)
+    errors: list[str] = []
+    for distance in (d for d in HOLDER_STRETCH_M if d <= extra_m + 1e-9):
+        position = holder_tcp[:3, 3] + distance * away
+        target = GraspPose(position, holder_tcp[:3, 2], holder_tcp[:3, 1])
+        try:
+            return (
+                planner.plan_to_pose(holder, target, q, "stretch", STRETCH_SPEED_SCALE),
+                distance,
+            )
+        except PlanningError as error:
+            errors.append(str(error))
+    raise PlanningError(errors[-1] if errors else f"no holder stretch within {extra_m:.2f} m")
+
+
 def pull_along(
     force_n: FloatArray, holder_tcp: HomogeneousMatrix, free_tcp: HomogeneousMatrix
 ) -> tuple[float, float]:

@@ -69,7 +69,7 @@ TRANSITIONS: dict[State, frozenset[State]] = {
     State.HANDOVER: frozenset({State.RETURN, State.ABORTED}),
     State.PRESENT: frozenset({State.CAPTURE, State.ABORTED}),
     State.SPREAD: frozenset({State.STRETCH, State.VERIFY, State.RELEASE, State.ABORTED}),
-    State.STRETCH: frozenset({State.VERIFY, State.ABORTED}),
+    State.STRETCH: frozenset({State.VERIFY, State.STRETCH, State.ABORTED}),
     State.VERIFY: frozenset(
         {State.DONE, State.RELEASE, State.HANDOVER, State.VERIFY, State.PLANNED, State.ABORTED}
     ),

@@ -40,9 +40,12 @@ from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.spread import (
+    HOLDER_STRETCH_M,
+    STRETCH_FRACTIONS,
     TautWatch,
     check_spread,
     fold_only_at_holder,
+    plan_holder_stretch,
     plan_spread,
     plan_stretch,
     shortest_side,
@@ -137,6 +140,9 @@ class UnfoldTask:
         self._settle_until = 0.0
         self._candidates: list[Candidate] = []
         self._chosen: Candidate | None = None
+        self._chosen_offset = np.zeros(3)
+        """The chosen point from the holder's TCP when it was planned: the holder may move
+        (drawing away in a stretch) before the point is let go."""
         self._retreat: ArmTrajectory | None = None
         self._after_return = State.CAPTURE
         self._tare = np.zeros(3)
@@ -145,6 +151,9 @@ class UnfoldTask:
         self._watch = TautWatch(self._tare, 0.0)
         self._side_m = 0.0
         """The side length the spread and its stretch are planned from."""
+        self._holder_hold_q: FloatArray | None = None
+        """The holder's joints before it drew away in a stretch: where it takes the towel
+        back to when the spread fails."""
         self._tried: list[FloatArray] = []
         """Where the free gripper grasped and let go in the unfolding phase, as offsets
         from the holder's TCP: the next steps try other points first."""
@@ -550,6 +559,7 @@ class UnfoldTask:
                     errors.append(str(error))
                     continue
                 step.plan, self._chosen = plan, candidate
+                self._chosen_offset = candidate.point_in_base - self._holder_xyz()
                 if self.phase == "unfold":
                     # Every grasp after the first one made while a corner is held is a regrasp.
                     self.grasps += 1
@@ -632,7 +642,8 @@ class UnfoldTask:
         way is within its limits."""
         chain = self.model.arms[self.holder]
         q = self._q_cell()
-        start = q[chain.q_indices]
+        # A holder that drew away in a stretch takes the towel back to the hold pose too.
+        start = q[chain.q_indices] if self._holder_hold_q is None else self._holder_hold_q
         options = []
         for sign in (1.0, -1.0):
             goal = start.copy()
@@ -643,6 +654,7 @@ class UnfoldTask:
             return False
         goal = min(options, key=lambda g: abs(float(g[-1])))
         self._execute(self.holder, self.planner.plan_move(self.holder, goal, q, "turn"), "turn")
+        self._holder_hold_q = None
         self._settle_until = -1.0
         # Points let go of turn with the towel, about the vertical through the holder.
         self._tried = [np.array([-t[0], -t[1], t[2]]) for t in self._tried]
@@ -785,6 +797,7 @@ class UnfoldTask:
             return None
         if result[0] is State.RETURN:
             self.holder, self.free = self.free, self.holder
+            self._holder_hold_q = None
             self.phase = "unfold"
             self._own_hold = True
             # Points let go were kept relative to the old holder: they mean nothing now.
@@ -833,7 +846,6 @@ class UnfoldTask:
             )
         result = self._wait(State.VERIFY, "stretch")
         if result is not None and result[0] is State.VERIFY:
-            self._settle_until = self.cell.clock.now() + self.task.settle_s
             q = self._q_cell()
             apart = float(
                 np.linalg.norm(
@@ -841,6 +853,22 @@ class UnfoldTask:
                     - self.model.tcp_pose(q, self.holder)[:3, 3]
                 )
             )
+            further = STRETCH_FRACTIONS[0] * self._side_m - apart
+            if self._holder_hold_q is None and further >= min(HOLDER_STRETCH_M):
+                try:
+                    trajectory, distance = plan_holder_stretch(
+                        self.planner, self.holder, q, further
+                    )
+                except PlanningError:
+                    pass
+                else:
+                    self._holder_hold_q = q[self.model.arms[self.holder].q_indices].copy()
+                    self._execute(self.holder, trajectory, "stretch")
+                    return State.STRETCH, (
+                        f"stretched to {apart:.2f} m, the {self.free} arm's farthest, not taut; "
+                        f"the {self.holder} arm draws away by up to {distance:.2f} m"
+                    )
+            self._settle_until = self.cell.clock.now() + self.task.settle_s
             return State.VERIFY, f"stretched to {apart:.2f} m, the farthest planned, not taut"
         return result
 
@@ -907,7 +935,7 @@ class UnfoldTask:
     def _start_release(self) -> None:
         chosen = self._chosen
         if self.phase == "unfold" and chosen is not None and not chosen.handover:
-            self._tried.append(chosen.point_in_base - self._holder_xyz())
+            self._tried.append(self._chosen_offset)
         self._grip(self.free, close=False)
 
     def _release(self) -> tuple[State, str] | None:

@@ -1,13 +1,20 @@
-"""The stop rule of the stretch, read from a wrist force."""
+"""The stretch: its stop rule, read from a wrist force, and how far it can go."""
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
+from unfold_towel.arms.errors import PlanningError
+from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.tasks.spread import (
+    HOLDER_STRETCH_M,
     PULL_LIMIT_N,
+    STRETCH_FRACTIONS,
     TAUT_MIN_N,
     TAUT_TICKS,
     TautWatch,
+    plan_holder_stretch,
+    plan_stretch,
     pull_along,
     taut,
 )
@@ -54,3 +61,31 @@ def test_the_watch_stops_on_a_pull_held_not_on_a_spike() -> None:
     assert stop is not None
 
     np.testing.assert_allclose(stop, (0.5, 6.0, 1.0))
+
+
+def _apart(planner: GraspPlanner, q: np.ndarray) -> float:
+    model = planner.cell
+    return float(
+        np.linalg.norm(model.tcp_pose(q, "left")[:3, 3] - model.tcp_pose(q, "right")[:3, 3])
+    )
+
+
+def test_past_the_free_arms_reach_the_holder_draws_away_level_and_keeping_its_grip(
+    planner: GraspPlanner, q_hold: np.ndarray
+) -> None:
+    """A 0.9 m side held at both corners: the free arm alone cannot spread it from the hold
+    pose, the holder drawing away along the same line can."""
+    stretch, _ = plan_stretch(planner, "right", q_hold, side_m=0.6)
+    q = q_hold.copy()
+    q[planner.cell.arms["right"].q_indices] = stretch.goal
+    reached = _apart(planner, q)
+    with pytest.raises(PlanningError):
+        plan_stretch(planner, "right", q, side_m=0.9 / STRETCH_FRACTIONS[-1])
+    move, distance = plan_holder_stretch(planner, "left", q, 0.9 - reached)
+    assert distance >= 0.9 - reached - max(HOLDER_STRETCH_M[-1], 0.1)
+    before = planner.cell.tcp_pose(q, "left")
+    q[planner.cell.arms["left"].q_indices] = move.goal
+    after = planner.cell.tcp_pose(q, "left")
+    assert _apart(planner, q) == pytest.approx(reached + distance, abs=0.005)
+    assert after[2, 3] == pytest.approx(before[2, 3], abs=0.005)  # level
+    np.testing.assert_allclose(after[:3, :3], before[:3, :3], atol=0.01)  # same grip
