@@ -6,6 +6,7 @@ from collections.abc import Callable, Sequence
 from typing import Literal
 
 import numpy as np
+import pytest
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
@@ -307,20 +308,42 @@ class _GraspsFromHolder(TaskObserver):
             self.offsets = [(h, o * np.array([-1.0, -1.0, 1.0])) for h, o in self.offsets]
 
 
-def test_a_point_grasped_and_let_go_is_not_grasped_again_first(
+class _WristAtTransitions(TaskObserver):
+    """The holder's wrist angle at each transition, to see the towel turned."""
+
+    def __init__(self, planner: GraspPlanner) -> None:
+        self.world: SimWorld | None = None
+        self.chain = planner.cell.arms["left"]
+        self.angles: list[float] = []
+
+    def transition(self, transition: Transition) -> None:
+        assert self.world is not None
+        self.angles.append(float(self.world.q[self.chain.q_indices][-1]))
+
+
+@pytest.fixture(scope="module")
+def regrasped(
     config: CellConfig, planner: GraspPlanner
+) -> tuple[Outcome, _GraspsFromHolder, _WristAtTransitions]:
+    """Seed 10, two regrasps: the first grasp is let go after the spread check, the left
+    arm holding; of three grasps, two are made while the same arm holds."""
+    grasps, wrist = _GraspsFromHolder(), _WristAtTransitions(planner)
+
+    def watch(world: SimWorld) -> None:
+        grasps.world = wrist.world = world
+
+    outcome, _ = run_scenario(
+        config, planner, seed=10, max_regrasps=2, observers=[grasps, wrist], on_world=watch
+    )
+    return outcome, grasps, wrist
+
+
+def test_a_point_grasped_and_let_go_is_not_grasped_again_first(
+    regrasped: tuple[Outcome, _GraspsFromHolder, _WristAtTransitions],
 ) -> None:
     """Released, the towel falls back into much the same hang, and the same corner in
-    view comes first again: in seed 10 the third grasp took the second's point again."""
-    grasps = _GraspsFromHolder()
-    outcome, _ = run_scenario(
-        config,
-        planner,
-        seed=10,
-        max_regrasps=2,
-        observers=[grasps],
-        on_world=lambda world: setattr(grasps, "world", world),
-    )
+    view comes first again."""
+    outcome, grasps, _ = regrasped
     pairs = [
         (earlier, later)
         for later in range(len(grasps.offsets))
@@ -334,41 +357,17 @@ def test_a_point_grasped_and_let_go_is_not_grasped_again_first(
         assert apart > TRIED_WITHIN_M, (earlier, later, apart)
 
 
-class _WristAtCaptures(TaskObserver):
-    """The holder's wrist angle at each transition, to see the towel turned."""
-
-    def __init__(self, planner: GraspPlanner) -> None:
-        self.world: SimWorld | None = None
-        self.chain = planner.cell.arms["left"]
-        self.angles: list[tuple[str, str, float]] = []
-
-    def transition(self, transition: Transition) -> None:
-        assert self.world is not None
-        angle = float(self.world.q[self.chain.q_indices][-1])
-        self.angles.append((transition.source.value, transition.target.value, angle))
-
-
 def test_a_grasp_let_go_turns_the_towel_to_its_other_face_before_the_next_look(
-    config: CellConfig, planner: GraspPlanner
+    regrasped: tuple[Outcome, _GraspsFromHolder, _WristAtTransitions],
 ) -> None:
     """Let go, the towel falls back into much the same hang, so the same frame would
-    offer the same wrong points: the holder turns it half a revolution first. In seed 10
-    the first grasp is let go after its spread check, with the left arm holding."""
-    wrist = _WristAtCaptures(planner)
-    outcome, _ = run_scenario(
-        config,
-        planner,
-        seed=10,
-        max_regrasps=1,
-        observers=[wrist],
-        on_world=lambda world: setattr(wrist, "world", world),
-    )
+    offer the same wrong points: the holder turns it half a revolution first."""
+    outcome, _, wrist = regrasped
     path = _path(outcome)
     let_go = path.index(("release", "return"))
     assert path[let_go + 1 : let_go + 3] == [("return", "turn"), ("turn", "capture")], path
-    before = wrist.angles[let_go][2]
-    after = wrist.angles[let_go + 2][2]
-    assert abs(abs(after - before) - np.pi) < 0.01, (before, after)
+    turned = wrist.angles[let_go + 2] - wrist.angles[let_go]
+    assert abs(abs(turned) - np.pi) < 0.01, turned
 
 
 def test_a_towel_slipping_from_the_holder_aborts_safely(
