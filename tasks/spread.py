@@ -315,9 +315,9 @@ def plan_stretch(
 HOLDER_STRETCH_M = (0.3, 0.25, 0.2, 0.15, 0.1, 0.05)
 """How far the holder may draw away from the free gripper, farthest first, when the free
 arm's stretch ends at its reach with the cloth still slack: a towel's long side may be
-longer than one arm can spread it from the hold pose (about 0.8 m in the default cell,
-scratch), and a corner held across such a side would fail the spread check for a sagging
-top edge, not for being the wrong point."""
+longer than one arm can spread it from the hold pose (about 0.8 m in the default cell:
+tests/tasks/test_stretch.py), and a corner held across such a side would fail the spread
+check for a sagging top edge, not for being the wrong point."""
 
 
 def plan_holder_stretch(

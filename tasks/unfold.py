@@ -40,7 +40,6 @@ from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.spread import (
-    HOLDER_STRETCH_M,
     STRETCH_FRACTIONS,
     TautWatch,
     check_spread,
@@ -853,8 +852,8 @@ class UnfoldTask:
                     - self.model.tcp_pose(q, self.holder)[:3, 3]
                 )
             )
-            further = STRETCH_FRACTIONS[0] * self._side_m - apart
-            if self._holder_hold_q is None and further >= min(HOLDER_STRETCH_M):
+            if self._holder_hold_q is None:
+                further = STRETCH_FRACTIONS[0] * self._side_m - apart
                 try:
                     trajectory, distance = plan_holder_stretch(
                         self.planner, self.holder, q, further

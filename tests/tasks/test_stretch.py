@@ -82,7 +82,7 @@ def test_past_the_free_arms_reach_the_holder_draws_away_level_and_keeping_its_gr
     with pytest.raises(PlanningError):
         plan_stretch(planner, "right", q, side_m=0.9 / STRETCH_FRACTIONS[-1])
     move, distance = plan_holder_stretch(planner, "left", q, 0.9 - reached)
-    assert distance >= 0.9 - reached - max(HOLDER_STRETCH_M[-1], 0.1)
+    assert distance == max(d for d in HOLDER_STRETCH_M if d <= 0.9 - reached)
     before = planner.cell.tcp_pose(q, "left")
     q[planner.cell.arms["left"].q_indices] = move.goal
     after = planner.cell.tcp_pose(q, "left")
