@@ -51,7 +51,9 @@ TERMINAL = frozenset({State.DONE, State.PLANNED, State.NOT_UNFOLDED, State.ABORT
 
 TRANSITIONS: dict[State, frozenset[State]] = {
     State.START: frozenset({State.CAPTURE, State.ABORTED}),
-    State.CAPTURE: frozenset({State.INFER, State.CAPTURE, State.PLANNED, State.ABORTED}),
+    State.CAPTURE: frozenset(
+        {State.INFER, State.CAPTURE, State.TURN, State.PLANNED, State.ABORTED}
+    ),
     State.INFER: frozenset({State.PLAN, State.CAPTURE, State.NOT_UNFOLDED, State.ABORTED}),
     State.PLAN: frozenset(
         {State.REACH, State.CARRY, State.TURN, State.NOT_UNFOLDED, State.ABORTED}

@@ -30,6 +30,7 @@ from unfold_towel.errors import HardwareError, PerceptionError, SafetyError, Top
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, transform_points, view_axes
 from unfold_towel.perception.corners import CornerCandidate
+from unfold_towel.perception.extent import visible_area_m2
 from unfold_towel.perception.motion import moved_fraction, towel_mask
 from unfold_towel.perception.segmentation import BoolImage
 from unfold_towel.robots.interface import Cell, Motion, MotionStatus
@@ -79,6 +80,12 @@ interval, 15% or more."""
 STILL_WAIT_S = 10.0
 """Looking for a still towel no longer than this: a towel that never comes to rest is
 grasped as it is."""
+SCAN_TURN_RAD = np.pi / 3
+"""The holder's wrist turn between views of a new hang. Seen about the vertical a
+hanging towel shows the same width every half revolution, so three views a sixth of a
+revolution apart cover every face to within 30 degrees."""
+SCAN_VIEWS = 3
+
 EXIT_UNFOLDED, EXIT_NOT_UNFOLDED, EXIT_FAULT = 0, 1, 3
 
 
@@ -160,6 +167,10 @@ class UnfoldTask:
         """The last frame and its towel since anything was commanded, to tell from the
         next whether the towel still moves."""
         self._looking_since = 0.0
+        self._scan: list[tuple[float, float]] | None = None
+        """While the holder turns a new hang to find its widest face: the wrist angle and
+        the towel's visible area at each view so far. None when not looking."""
+        self._scan_sign = 1.0
 
     # --- the loop ------------------------------------------------------------------
 
@@ -349,8 +360,46 @@ class UnfoldTask:
             self._settle_until = self.cell.clock.now() + STILL_INTERVAL_S
             # The first frame only starts looking; a towel seen moving is logged.
             return (State.CAPTURE, waiting) if waiting else None
+        if self._scan is not None:
+            scanned = self._scan_view(frame)
+            if scanned is not None:
+                return scanned
         self.steps.append(StepRecord(len(self.steps) + 1, self.phase, frame=frame))
         return State.INFER, f"frame at t = {frame.stamp_s:.2f} s"
+
+    def _scan_view(self, frame: DepthFrame) -> tuple[State, str] | None:
+        """Count this still view of a new hang and turn the holder's wrist on to the next,
+        or back to the widest seen (either way round: the opposite face is as wide);
+        None when this view is the widest, to be inferred at once."""
+        assert self._scan is not None
+        chain = self.model.arms[self.holder]
+        q_holder = self._q_cell()[chain.q_indices]
+        mask = self._reference[1] if self._reference is not None else None
+        area = 0.0 if mask is None else visible_area_m2(frame, mask)
+        if not self._scan:
+            last = q_holder.copy()
+            last[-1] += (SCAN_VIEWS - 1) * SCAN_TURN_RAD
+            self._scan_sign = 1.0 if chain.within_limits(last) else -1.0
+        self._scan.append((float(q_holder[-1]), area))
+        seen = f"{area:.3f} m^2 of towel in view {len(self._scan)}"
+        goal = q_holder.copy()
+        if len(self._scan) < SCAN_VIEWS:
+            goal[-1] += self._scan_sign * SCAN_TURN_RAD
+            if chain.within_limits(goal):
+                self._turn_wrist(goal)
+                return State.TURN, f"{seen}; turning the wrist {np.degrees(SCAN_TURN_RAD):.0f} deg"
+        widest, widest_area = max(self._scan, key=lambda view: view[1])
+        self._scan = None
+        if widest == q_holder[-1]:
+            return None
+        options = []
+        for angle in (widest, widest - np.pi, widest + np.pi):
+            goal[-1] = angle
+            if chain.within_limits(goal):
+                options.append(goal.copy())
+        goal = min(options, key=lambda g: abs(float(g[-1] - q_holder[-1])))
+        self._turn_wrist(goal)
+        return State.TURN, f"{seen}; turning back to the widest, {widest_area:.3f} m^2"
 
     def _unsettled(self, frame: DepthFrame) -> str | None:
         """None when the towel has come to rest by this frame, as far as frames can tell:
@@ -651,13 +700,24 @@ class UnfoldTask:
                 options.append(goal)
         if not options:
             return False
-        goal = min(options, key=lambda g: abs(float(g[-1])))
+        self._turn_wrist(min(options, key=lambda g: abs(float(g[-1]))))
+        return True
+
+    def _turn_wrist(self, goal: FloatArray) -> None:
+        """The holder to ``goal``, which differs from where it is in its last joint (and,
+        after drawing away in a stretch, in the hold pose it goes back to)."""
+        q = self._q_cell()
+        turn = float(goal[-1] - q[self.model.arms[self.holder].q_indices][-1])
         self._execute(self.holder, self.planner.plan_move(self.holder, goal, q, "turn"), "turn")
         self._holder_hold_q = None
         self._settle_until = -1.0
-        # Points let go of turn with the towel, about the vertical through the holder.
-        self._tried = [np.array([-t[0], -t[1], t[2]]) for t in self._tried]
-        return True
+        # Points let go of turn with the towel, about the vertical through the holder: the
+        # last joint turns about the TCP's z axis, which points down at the hold pose.
+        about = turn * float(np.sign(self.model.tcp_pose(q, self.holder)[2, 2]))
+        c, s = np.cos(about), np.sin(about)
+        self._tried = [
+            np.array([c * t[0] - s * t[1], s * t[0] + c * t[1], t[2]]) for t in self._tried
+        ]
 
     def _turn(self) -> tuple[State, str] | None:
         settled, abort = self._motion_settled("turn")
@@ -787,6 +847,13 @@ class UnfoldTask:
         settled, abort = self._motion_settled("present")
         if not settled:
             return abort
+        if self.strategy is Strategy.TOPOLOGY:
+            # A hang the cell made itself faces the camera however the grasp left it;
+            # edge-on, its layers stack along the view and neither corner nor side shows.
+            self._scan = []
+            return State.CAPTURE, (
+                f"{self.holder} presents the towel at the hold pose; turning it to its widest face"
+            )
         return State.CAPTURE, f"{self.holder} presents the towel at the hold pose"
 
     def _handover(self) -> tuple[State, str] | None:
