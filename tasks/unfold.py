@@ -723,7 +723,7 @@ class UnfoldTask:
         settled, abort = self._motion_settled("turn")
         if not settled:
             return abort
-        return State.CAPTURE, "towel turned half a revolution and settled"
+        return State.CAPTURE, "towel turned and settled"
 
     def _reach(self) -> tuple[State, str] | None:
         result = self._wait(State.CLOSE, "reach")

@@ -12,11 +12,20 @@ from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName, CellConfig, FaultConfig, SimConfig, TaskConfig
 from unfold_towel.frame import DepthFrame
+from unfold_towel.perception.extent import visible_area_m2
+from unfold_towel.perception.motion import towel_mask
 from unfold_towel.robots.sim.backend import Judgement, SimWorld, sim_cell
+from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Outcome, StepRecord
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
-from unfold_towel.tasks.unfold import EXIT_FAULT, TRIED_WITHIN_M, UnfoldTask
+from unfold_towel.tasks.unfold import (
+    EXIT_FAULT,
+    SCAN_TURN_RAD,
+    SCAN_VIEWS,
+    TRIED_WITHIN_M,
+    UnfoldTask,
+)
 
 
 def run_scenario(
@@ -174,22 +183,62 @@ def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_po
     assert verdict in (("verify", "done"), ("verify", "handover")), verdict
 
 
-def test_a_corner_handed_over_with_a_fold_pinched_in_is_let_go_for_the_lowest_point(
+class _ViewAreas(TaskObserver):
+    """The holder's wrist angle and the towel's visible area in each still frame the task
+    goes on from (to a turn or to inference), not the frames that only tell whether the
+    towel still moves."""
+
+    def __init__(self, planner: GraspPlanner) -> None:
+        self.world: SimWorld | None = None
+        self.planner = planner
+        self.last = (0.0, 0.0)
+        self.views: list[tuple[State, float, float]] = []
+
+    def captured(self, frame: DepthFrame) -> None:
+        world = self.world
+        assert world is not None
+        holder: ArmName = "left" if world.holding("left") else "right"
+        pixel, point = tcp_in_camera(
+            world.cell.tcp_pose(world.q, holder), frame.camera_in_base, frame.intrinsics
+        )
+        mask = towel_mask(frame, (float(pixel[0]), float(pixel[1])), point)
+        area = 0.0 if mask is None else visible_area_m2(frame, mask)
+        self.last = (float(world.q[self.planner.cell.arms[holder].q_indices][-1]), area)
+
+    def transition(self, transition: Transition) -> None:
+        if transition.source is State.CAPTURE and transition.target in (State.TURN, State.INFER):
+            self.views.append((transition.target, *self.last))
+
+
+@pytest.fixture(scope="module")
+def handed_pinched(
     config: CellConfig, planner: GraspPlanner
-) -> None:
-    """Seed 0: the left gripper holds a corner with cloth 19 cm along a side pinched in.
-    With a grasp to spare, the first takes the lowest point and the holder lets go: the
-    right gripper then holds one corner and nothing else."""
-    spy = _PinchedAfterHandover()
+) -> tuple[Outcome, SimWorld, _PinchedAfterHandover, _ViewAreas]:
+    """Seed 0, a corner handed over with a fold pinched in, one regrasp."""
+    spy, views = _PinchedAfterHandover(), _ViewAreas(planner)
+
+    def watch(world: SimWorld) -> None:
+        spy.world = views.world = world
+
     outcome, world = run_scenario(
         config,
         planner,
         seed=0,
         max_regrasps=1,
         style="pinched_fold",
-        observers=[spy],
-        on_world=lambda world: setattr(spy, "world", world),
+        observers=[spy, views],
+        on_world=watch,
     )
+    return outcome, world, spy, views
+
+
+def test_a_corner_handed_over_with_a_fold_pinched_in_is_let_go_for_the_lowest_point(
+    handed_pinched: tuple[Outcome, SimWorld, _PinchedAfterHandover, _ViewAreas],
+) -> None:
+    """Seed 0: the left gripper holds a corner with cloth 19 cm along a side pinched in.
+    With a grasp to spare, the first takes the lowest point and the holder lets go: the
+    right gripper then holds one corner and nothing else."""
+    outcome, world, spy, _ = handed_pinched
     assert world.hanging.extra_pinch_ab is not None
     assert np.hypot(*world.hanging.extra_pinch_ab) > 0.15  # the fold held at the start
     path = _path(outcome)
@@ -207,6 +256,32 @@ def test_a_corner_handed_over_with_a_fold_pinched_in_is_let_go_for_the_lowest_po
     # All of it in the grid cell at one corner (5 cm spacing); the fold reached 19 cm in.
     assert distance[:, nearest].max() <= 0.08
     assert outcome.regrasps <= 1
+
+
+def test_a_hang_the_cell_made_is_turned_to_the_view_showing_the_most_towel(
+    handed_pinched: tuple[Outcome, SimWorld, _PinchedAfterHandover, _ViewAreas],
+) -> None:
+    """Presented after the handover, the towel faces the camera however the lowest point
+    was grasped: the new holder's wrist turns through three still views a sixth of a
+    revolution apart, then to the widest of them (or its opposite face), and the frame
+    the next step infers from shows as much towel as that view did."""
+    outcome, _, _, views = handed_pinched
+    path = _path(outcome)
+    presented = path.index(("present", "capture"))
+    # Views before the handover: the first step's frame. Then the scan, then the next step's.
+    scan = views.views[1 : 1 + SCAN_VIEWS]
+    angles = np.array([wrist for _, wrist, _ in scan])
+    areas = [area for _, _, area in scan]
+    counted = [
+        t.reason for t in outcome.transitions[presented:] if "m^2 of towel in view" in t.reason
+    ]
+    assert len(counted) == SCAN_VIEWS, path
+    assert np.allclose(np.abs(np.diff(angles)), SCAN_TURN_RAD, atol=0.01), angles
+    inferred = next(v for v in views.views[1 + SCAN_VIEWS - 1 :] if v[0] is State.INFER)
+    best = angles[int(np.argmax(areas))]
+    assert min(abs(inferred[1] - best - k * np.pi) for k in (-1, 0, 1)) < 0.01, (inferred, scan)
+    assert inferred[2] >= 0.9 * max(areas), (inferred, areas)
+    assert max(areas) > min(areas)
 
 
 def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
@@ -303,9 +378,13 @@ class _GraspsFromHolder(TaskObserver):
         self.offsets.append((holder, step.plan.waypoint("grasp").pose.position_in_base - tcp))
 
     def commanding(self, arm: ArmName, trajectory: ArmTrajectory, what: str) -> None:
-        """A half turn of the holder's wrist turns the points grasped with the towel."""
+        """A turn of the holder's wrist, pointing down, turns the points grasped with the
+        towel the other way about the vertical."""
         if what == "turn":
-            self.offsets = [(h, o * np.array([-1.0, -1.0, 1.0])) for h, o in self.offsets]
+            about = -float(trajectory.goal[-1] - trajectory.start[-1])
+            c, s = np.cos(about), np.sin(about)
+            turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            self.offsets = [(h, turn @ o) for h, o in self.offsets]
 
 
 class _WristAtTransitions(TaskObserver):
