@@ -81,10 +81,11 @@ STILL_WAIT_S = 10.0
 """Looking for a still towel no longer than this: a towel that never comes to rest is
 grasped as it is."""
 SCAN_TURN_RAD = np.pi / 3
-"""The holder's wrist turn between views of a new hang. Seen about the vertical a
-hanging towel shows the same width every half revolution, so three views a sixth of a
-revolution apart cover every face to within 30 degrees."""
+"""The holder's wrist turn between views of a new hang. Turned about the vertical, a
+hanging towel shows the same width every half revolution, so views a sixth of a
+revolution apart come within 30 degrees of any face."""
 SCAN_VIEWS = 3
+"""Views of a new hang compared: with SCAN_TURN_RAD, half a revolution in all."""
 
 EXIT_UNFOLDED, EXIT_NOT_UNFOLDED, EXIT_FAULT = 0, 1, 3
 
