@@ -377,29 +377,23 @@ class UnfoldTask:
         q_holder = self._q_cell()[chain.q_indices]
         mask = self._reference[1] if self._reference is not None else None
         area = 0.0 if mask is None else visible_area_m2(frame, mask)
+        wrist = float(q_holder[-1])
         if not self._scan:
-            last = q_holder.copy()
-            last[-1] += (SCAN_VIEWS - 1) * SCAN_TURN_RAD
-            self._scan_sign = 1.0 if chain.within_limits(last) else -1.0
-        self._scan.append((float(q_holder[-1]), area))
+            last = wrist + (SCAN_VIEWS - 1) * SCAN_TURN_RAD
+            self._scan_sign = 1.0 if self._wrist_at(q_holder, (last,)) else -1.0
+        self._scan.append((wrist, area))
         seen = f"{area:.3f} m^2 of towel in view {len(self._scan)}"
-        goal = q_holder.copy()
         if len(self._scan) < SCAN_VIEWS:
-            goal[-1] += self._scan_sign * SCAN_TURN_RAD
-            if chain.within_limits(goal):
-                self._turn_wrist(goal)
+            onward = self._wrist_at(q_holder, (wrist + self._scan_sign * SCAN_TURN_RAD,))
+            if onward:
+                self._turn_wrist(onward[0])
                 return State.TURN, f"{seen}; turning the wrist {np.degrees(SCAN_TURN_RAD):.0f} deg"
         widest, widest_area = max(self._scan, key=lambda view: view[1])
         self._scan = None
-        if widest == q_holder[-1]:
+        if widest == wrist:
             return None
-        options = []
-        for angle in (widest, widest - np.pi, widest + np.pi):
-            goal[-1] = angle
-            if chain.within_limits(goal):
-                options.append(goal.copy())
-        goal = min(options, key=lambda g: abs(float(g[-1] - q_holder[-1])))
-        self._turn_wrist(goal)
+        options = self._wrist_at(q_holder, (widest, widest - np.pi, widest + np.pi))
+        self._turn_wrist(min(options, key=lambda g: abs(float(g[-1]) - wrist)))
         return State.TURN, f"{seen}; turning back to the widest, {widest_area:.3f} m^2"
 
     def _unsettled(self, frame: DepthFrame) -> str | None:
@@ -690,19 +684,27 @@ class UnfoldTask:
         revolution, the way that stays nearer the middle of its range; False when neither
         way is within its limits."""
         chain = self.model.arms[self.holder]
-        q = self._q_cell()
         # A holder that drew away in a stretch takes the towel back to the hold pose too.
-        start = q[chain.q_indices] if self._holder_hold_q is None else self._holder_hold_q
-        options = []
-        for sign in (1.0, -1.0):
-            goal = start.copy()
-            goal[-1] += sign * np.pi
-            if chain.within_limits(goal):
-                options.append(goal)
+        start = self._holder_hold_q
+        if start is None:
+            start = self._q_cell()[chain.q_indices]
+        options = self._wrist_at(start, (start[-1] + np.pi, start[-1] - np.pi))
         if not options:
             return False
         self._turn_wrist(min(options, key=lambda g: abs(float(g[-1]))))
         return True
+
+    def _wrist_at(self, q_holder: FloatArray, angles: Sequence[float]) -> list[FloatArray]:
+        """The holder's joints ``q_holder`` with its last joint at each of ``angles``, those
+        within the joint limits."""
+        chain = self.model.arms[self.holder]
+        goals = []
+        for angle in angles:
+            goal = q_holder.copy()
+            goal[-1] = angle
+            if chain.within_limits(goal):
+                goals.append(goal)
+        return goals
 
     def _turn_wrist(self, goal: FloatArray) -> None:
         """The holder to ``goal``, which differs from where it is in its last joint (and,
