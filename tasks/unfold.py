@@ -21,7 +21,7 @@ from enum import Enum
 import numpy as np
 from unfold_towel.arms.carry import plan_carry
 from unfold_towel.arms.errors import PlanningError
-from unfold_towel.arms.grasp_plan import GraspPlanner
+from unfold_towel.arms.grasp_plan import GraspPlan, GraspPlanner
 from unfold_towel.arms.ik import GraspPose
 from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
@@ -601,6 +601,10 @@ class UnfoldTask:
                 except PlanningError as error:
                     errors.append(str(error))
                     continue
+                unspreadable = self._unspreadable(candidate, plan)
+                if unspreadable is not None:
+                    errors.append(unspreadable)
+                    continue
                 step.plan, self._chosen = plan, candidate
                 self._chosen_offset = candidate.point_in_base - self._holder_xyz()
                 if self.phase == "unfold":
@@ -760,9 +764,20 @@ class UnfoldTask:
             step.outcome = "took the lowest point"
             self._grip(self.holder, close=False)
             return State.HANDOVER, f"{self.free} holds the lowest point; {self.holder} lets go"
+        state, distances, self._side_m = self._drawn(chosen, self._q_cell())
+        if state is State.TAUT:
+            assert chosen.corner_distance_m is not None
+            step.outcome = (
+                f"grasped a point {chosen.corner_distance_m * 100:.0f} cm from the corner"
+            )
+        return self._start_spread(state, distances)
+
+    def _drawn(self, chosen: Candidate, q: FloatArray) -> tuple[State, list[float], float]:
+        """How the free arm draws the cloth it holds at ``chosen``, with the cell at ``q``:
+        a believed corner is spread, any other point drawn taut; the distances to try, and
+        the side length the spread is planned from."""
         assert chosen.corner_distance_m is not None
         if chosen.corner_distance_m <= self.task.corner_within_m:
-            q = self._q_cell()
             between = (
                 self.model.tcp_pose(q, self.holder)[:3, 3]
                 - self.model.tcp_pose(q, self.free)[:3, 3]
@@ -771,11 +786,26 @@ class UnfoldTask:
             # spread most of that at once, then stretch slowly until it pulls taut.
             # Without a size estimate (the baseline), that line stands for the side.
             apart = float(np.linalg.norm(between))
-            self._side_m = chosen.side_length_m or apart
-            return self._start_spread(State.SPREAD, spread_distances(apart, self._side_m))
-        step.outcome = f"grasped a point {chosen.corner_distance_m * 100:.0f} cm from the corner"
+            side = chosen.side_length_m or apart
+            return State.SPREAD, spread_distances(apart, side), side
         assert chosen.along_m is not None
-        return self._start_spread(State.TAUT, [0.95 * chosen.along_m, 0.85 * chosen.along_m])
+        return State.TAUT, [0.95 * chosen.along_m, 0.85 * chosen.along_m], self._side_m
+
+    def _unspreadable(self, candidate: Candidate, plan: GraspPlan) -> str | None:
+        """Why the free arm, once it holds ``candidate`` by ``plan``, could not spread it or
+        draw it taut; None when it could, or when it hands the towel over instead. Checked
+        before the grasp: a point grasped and let go again for want of a spread costs a
+        regrasp and shows nothing."""
+        if candidate.handover:
+            return None
+        q = plan.waypoints[-1].q
+        state, distances, _ = self._drawn(candidate, q)
+        came_by = [*self._came_by[self.free], *(s.start for s in plan.trajectory.segments)]
+        try:
+            plan_spread(self.planner, self.free, q, distances, state.value, came_by)
+        except PlanningError as error:
+            return f"cannot {state.value} from there: {error}"
+        return None
 
     def _start_spread(self, state: State, distances: Sequence[float]) -> tuple[State, str]:
         try:
