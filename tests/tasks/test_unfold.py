@@ -17,7 +17,7 @@ from unfold_towel.perception.motion import towel_mask
 from unfold_towel.robots.sim.backend import Judgement, SimWorld, sim_cell
 from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.observe import TaskObserver
-from unfold_towel.tasks.records import Outcome, StepRecord
+from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.tasks.unfold import (
     EXIT_FAULT,
@@ -527,3 +527,29 @@ def test_a_swinging_towel_is_grasped_only_once_it_has_come_to_rest(
     assert any("the towel still moves" in reason for reason in spy.reasons), _path(outcome)
     assert spy.moved_m, _path(outcome)
     assert spy.moved_m[0] < 0.01, spy.moved_m
+
+
+@pytest.mark.parametrize(("along_m", "grasped"), [(0.45, "on a side"), (2.0, "corner")])
+def test_a_point_the_free_arm_could_not_draw_taut_from_is_not_grasped(
+    config: CellConfig, planner: GraspPlanner, along_m: float, grasped: str
+) -> None:
+    """Two candidates below the holder, both in the free arm's reach: first a point on a
+    side, then a corner. Mapped 0.45 m along that side, the point is grasped and drawn
+    taut; mapped 2 m along it, more than any spread spans, no draw taut is in reach from
+    it, and grasping it would cost a regrasp only to let go again: the corner is taken."""
+    small = config.model_copy(
+        update={"sim": SimConfig(towel_size_m=(0.5, 0.4), towel_spacing_m=0.05)}
+    )
+    _, q = planner.holding_configuration()
+    world = SimWorld(small, planner.cell, q, 7)
+    task = UnfoldTask(small, planner.cell, planner, sim_cell(world), max_regrasps=1)
+    holder = planner.cell.tcp_pose(q, small.hold.arm)[:3, 3]
+    side = Candidate(holder + np.array([0.0, 0.0, -0.3]), 0.2, 0.5, along_m, "on a side")
+    corner = Candidate(holder + np.array([0.05, -0.1, -0.3]), 0.0, 0.5, None, "corner")
+    task.steps.append(StepRecord(1, "unfold"))
+    task._candidates = [side, corner]
+    result = task._plan()
+    assert result is not None
+    assert result[0] is State.REACH, result
+    assert task._chosen is not None
+    assert task._chosen.source == grasped
