@@ -429,8 +429,9 @@ def check_spread(
         return SpreadCheck(False, "no towel in view between the grippers", apart, 0.0, 0.0)
     s = towel @ lateral
     outside = float(np.mean((s < s_a - OUTSIDE_M) | (s > s_b + OUTSIDE_M)))
-    # Within the gripper's radius of either finger the cloth was cut away above: no top
-    # edge is there to judge, and on a short spread that is more than its outer tenths.
+    # Points within GRIPPER_RADIUS_M of either TCP were dropped as the gripper's own: no
+    # top edge is left there to judge, and on a short spread that reaches past its outer
+    # tenths.
     margin = max(0.1 * (s_b - s_a), GRIPPER_RADIUS_M)
     bins = np.arange(s_a + margin, s_b - margin, TOP_BIN_M)
     straight = []
