@@ -764,18 +764,20 @@ class UnfoldTask:
             step.outcome = "took the lowest point"
             self._grip(self.holder, close=False)
             return State.HANDOVER, f"{self.free} holds the lowest point; {self.holder} lets go"
-        state, distances, self._side_m = self._drawn(chosen, self._q_cell())
-        if state is State.TAUT:
+        state, distances, side = self._drawn(chosen, self._q_cell())
+        if side is not None:
+            self._side_m = side
+        else:
             assert chosen.corner_distance_m is not None
             step.outcome = (
                 f"grasped a point {chosen.corner_distance_m * 100:.0f} cm from the corner"
             )
         return self._start_spread(state, distances)
 
-    def _drawn(self, chosen: Candidate, q: FloatArray) -> tuple[State, list[float], float]:
+    def _drawn(self, chosen: Candidate, q: FloatArray) -> tuple[State, list[float], float | None]:
         """How the free arm draws the cloth it holds at ``chosen``, with the cell at ``q``:
         a believed corner is spread, any other point drawn taut; the distances to try, and
-        the side length the spread is planned from."""
+        for a spread the side length it is planned from (None for a draw taut)."""
         assert chosen.corner_distance_m is not None
         if chosen.corner_distance_m <= self.task.corner_within_m:
             between = (
@@ -789,7 +791,7 @@ class UnfoldTask:
             side = chosen.side_length_m or apart
             return State.SPREAD, spread_distances(apart, side), side
         assert chosen.along_m is not None
-        return State.TAUT, [0.95 * chosen.along_m, 0.85 * chosen.along_m], self._side_m
+        return State.TAUT, [0.95 * chosen.along_m, 0.85 * chosen.along_m], None
 
     def _unspreadable(self, candidate: Candidate, plan: GraspPlan) -> str | None:
         """Why the free arm, once it holds ``candidate`` by ``plan``, could not spread it or

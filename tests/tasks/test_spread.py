@@ -247,9 +247,9 @@ def test_a_spread_whose_straight_way_home_collides_backs_off_first(
 
 def test_a_small_towel_spread_by_its_corners_passes(config: CellConfig) -> None:
     """A 0.3 m square, the smallest towel the scenarios make, spread by two neighbouring
-    corners: the cloth within the gripper's radius of either finger is no top edge to
-    judge, and on so short a spread that is more than a tenth of it at each end
-    (development seed 2320 let go of a neighbouring corner so)."""
+    corners: the check counts no cloth within GRIPPER_RADIUS_M of either TCP, so no top
+    edge is there to judge, and on so short a spread that is more than a tenth of it at
+    each end (a development episode let go of a neighbouring corner so)."""
     frame = _hanging_sheet(config, 0.3, 0.3)
     check = check_spread(
         frame, _tcp(0.15), _tcp(-0.15), True, shortest_side(0.42), config.table, hang_m=0.42
