@@ -357,9 +357,12 @@ def pull_along(
 
 
 def taut(along_n: float, down_n: float, past_estimate: bool) -> bool:
-    if not past_estimate:
-        return along_n >= PULL_LIMIT_N
-    return along_n >= max(TAUT_MIN_N, TAUT_RATIO * abs(down_n))
+    """The pull limit holds everywhere: past the estimate, a top edge drawn down hard (the
+    holder above the free gripper, or cloth caught under it) pulls down too, and the ratio
+    alone let a stretch on development seed 2324 run to 128 N towards the holder."""
+    if along_n >= PULL_LIMIT_N:
+        return True
+    return past_estimate and along_n >= max(TAUT_MIN_N, TAUT_RATIO * abs(down_n))
 
 
 def fold_only_at_holder(check: SpreadCheck) -> bool:

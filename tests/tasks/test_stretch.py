@@ -41,6 +41,13 @@ def test_past_the_estimate_slack_cloth_hangs_and_taut_cloth_pulls_sideways() -> 
     assert not taut(-5.0, 0.0, True)  # pushed away from the holder is not a pull
 
 
+def test_past_the_estimate_the_pull_limit_still_stops_it() -> None:
+    """Drawn down as hard as sideways, the ratio never holds; the pinch slips all the same."""
+    assert not taut(0.9 * PULL_LIMIT_N, PULL_LIMIT_N, True)
+    assert taut(PULL_LIMIT_N, PULL_LIMIT_N, True)
+    assert taut(128.4, 33.9 * 4, True)
+
+
 def test_short_of_the_estimate_only_the_pull_limit_stops_it() -> None:
     assert not taut(8.3, 0.5, False)  # a corner's top edge sags taut before it is straight
     assert taut(PULL_LIMIT_N, 3.0, False)
