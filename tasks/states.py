@@ -12,9 +12,10 @@ free arm's reach, TURN first: the holder's wrist turns the towel half a revoluti
 about the vertical, bringing the far side to the free arm, and the step starts over.
 A regrasp TURNs too, after RETURN: the towel falls back into much the same hang once
 let go, and its other face offers other points than the ones that failed.
-A hang the cell made itself (after PRESENT) is first turned to its widest face:
-CAPTURE and TURN three times, a still view each a sixth of a revolution of the wrist
-apart, then TURN back to the view that showed the most towel, unless it is the last.
+A hang the cell made itself (after PRESENT) is first turned to the face to unfold
+from: CAPTURE and TURN three times, a still view each a sixth of a revolution of the
+wrist apart, then TURN back to the view whose likeliest corner looks most like one
+(the widest of those; ``tasks/scan.py``), unless it is the last.
 A dry run ends PLANNED at the first capture after a pretended command.
 """
 

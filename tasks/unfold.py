@@ -30,7 +30,6 @@ from unfold_towel.errors import HardwareError, PerceptionError, SafetyError, Top
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, transform_points, view_axes
 from unfold_towel.perception.corners import CornerCandidate
-from unfold_towel.perception.extent import visible_area_m2
 from unfold_towel.perception.motion import moved_fraction, towel_mask
 from unfold_towel.perception.segmentation import BoolImage
 from unfold_towel.robots.interface import Cell, Motion, MotionStatus
@@ -40,6 +39,7 @@ from unfold_towel.tasks.infer import Inference, Perceived, analyse_perceived, pe
 from unfold_towel.tasks.lowest import lowest_towel_point
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
+from unfold_towel.tasks.scan import ScanView, scan_view
 from unfold_towel.tasks.spread import (
     STRETCH_FRACTIONS,
     TautWatch,
@@ -168,9 +168,9 @@ class UnfoldTask:
         """The last frame and its towel since anything was commanded, to tell from the
         next whether the towel still moves."""
         self._looking_since = 0.0
-        self._scan: list[tuple[float, float]] | None = None
-        """While the holder turns a new hang to find its widest face: the wrist angle and
-        the towel's visible area at each view so far. None when not looking."""
+        self._scan: list[ScanView] | None = None
+        """While the holder turns a new hang to find the face to unfold from: the views so
+        far. None when not looking."""
         self._scan_sign = 1.0
 
     # --- the loop ------------------------------------------------------------------
@@ -369,32 +369,31 @@ class UnfoldTask:
         return State.INFER, f"frame at t = {frame.stamp_s:.2f} s"
 
     def _scan_view(self, frame: DepthFrame) -> tuple[State, str] | None:
-        """Count this still view of a new hang and turn the holder's wrist on to the next,
-        or back to the widest seen (either way round: the opposite face is as wide);
-        None when this view is the widest, to be inferred at once."""
+        """Score this still view of a new hang and turn the holder's wrist on to the next,
+        or back to the best seen (``ScanView.rank``); None when this view is the best, to
+        be inferred at once. Back to that very angle: a face's mirror, half a revolution
+        on, is as wide but shows other layers and corners."""
         assert self._scan is not None
         chain = self.model.arms[self.holder]
         q_holder = self._q_cell()[chain.q_indices]
         mask = self._reference[1] if self._reference is not None else None
-        area = 0.0 if mask is None else visible_area_m2(frame, mask)
-        wrist = float(q_holder[-1])
+        view = scan_view(frame, float(q_holder[-1]), *self._grasp_in_view(frame), mask)
         if not self._scan:
-            last = wrist + (SCAN_VIEWS - 1) * SCAN_TURN_RAD
+            last = view.wrist_rad + (SCAN_VIEWS - 1) * SCAN_TURN_RAD
             self._scan_sign = 1.0 if self._wrist_at(q_holder, (last,)) else -1.0
-        self._scan.append((wrist, area))
-        seen = f"{area:.3f} m^2 of towel in view {len(self._scan)}"
+        self._scan.append(view)
+        seen = f"view {len(self._scan)}: {view.describe()}"
         if len(self._scan) < SCAN_VIEWS:
-            onward = self._wrist_at(q_holder, (wrist + self._scan_sign * SCAN_TURN_RAD,))
+            onward = self._wrist_at(q_holder, (view.wrist_rad + self._scan_sign * SCAN_TURN_RAD,))
             if onward:
                 self._turn_wrist(onward[0])
                 return State.TURN, f"{seen}; turning the wrist {np.degrees(SCAN_TURN_RAD):.0f} deg"
-        widest, widest_area = max(self._scan, key=lambda view: view[1])
+        best = min(self._scan, key=ScanView.rank)
         self._scan = None
-        if widest == wrist:
+        if best is view:
             return None
-        options = self._wrist_at(q_holder, (widest, widest - np.pi, widest + np.pi))
-        self._turn_wrist(min(options, key=lambda g: abs(float(g[-1]) - wrist)))
-        return State.TURN, f"{seen}; turning back to the widest, {widest_area:.3f} m^2"
+        self._turn_wrist(self._wrist_at(q_holder, (best.wrist_rad,))[0])
+        return State.TURN, f"{seen}; turning back to the best, {best.describe()}"
 
     def _unsettled(self, frame: DepthFrame) -> str | None:
         """None when the towel has come to rest by this frame, as far as frames can tell:
@@ -887,7 +886,8 @@ class UnfoldTask:
             # edge-on, its layers stack along the view and neither corner nor side shows.
             self._scan = []
             return State.CAPTURE, (
-                f"{self.holder} presents the towel at the hold pose; turning it to its widest face"
+                f"{self.holder} presents the towel at the hold pose; "
+                "turning it to the face to unfold from"
             )
         return State.CAPTURE, f"{self.holder} presents the towel at the hold pose"
 

@@ -12,10 +12,12 @@ from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName, CellConfig, FaultConfig, SimConfig, TaskConfig
 from unfold_towel.frame import DepthFrame
+from unfold_towel.perception.corners import GROUPS
 from unfold_towel.perception.extent import visible_area_m2
 from unfold_towel.perception.motion import towel_mask
 from unfold_towel.robots.sim.backend import Judgement, SimWorld, sim_cell
 from unfold_towel.tasks.hold import tcp_in_camera
+from unfold_towel.tasks.infer import perceive
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
@@ -184,15 +186,15 @@ def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_po
 
 
 class _ViewAreas(TaskObserver):
-    """The holder's wrist angle and the towel's visible area in each still frame the task
-    goes on from (to a turn or to inference), not the frames that only tell whether the
-    towel still moves."""
+    """The holder's wrist angle, the towel's visible area and the group of perception's
+    likeliest corner in each still frame the task goes on from (to a turn or to
+    inference), not the frames that only tell whether the towel still moves."""
 
     def __init__(self, planner: GraspPlanner) -> None:
         self.world: SimWorld | None = None
         self.planner = planner
-        self.last = (0.0, 0.0)
-        self.views: list[tuple[State, float, float]] = []
+        self.last: tuple[float, float, str | None] = (0.0, 0.0, None)
+        self.views: list[tuple[State, float, float, str | None]] = []
 
     def captured(self, frame: DepthFrame) -> None:
         world = self.world
@@ -201,9 +203,15 @@ class _ViewAreas(TaskObserver):
         pixel, point = tcp_in_camera(
             world.cell.tcp_pose(world.q, holder), frame.camera_in_base, frame.intrinsics
         )
-        mask = towel_mask(frame, (float(pixel[0]), float(pixel[1])), point)
+        grasp = (float(pixel[0]), float(pixel[1]))
+        mask = towel_mask(frame, grasp, point)
         area = 0.0 if mask is None else visible_area_m2(frame, mask)
-        self.last = (float(world.q[self.planner.cell.arms[holder].q_indices][-1]), area)
+        corners = () if mask is None else perceive(frame, grasp, point).corners
+        self.last = (
+            float(world.q[self.planner.cell.arms[holder].q_indices][-1]),
+            area,
+            corners[0].group if corners else None,
+        )
 
     def transition(self, transition: Transition) -> None:
         if transition.source is State.CAPTURE and transition.target in (State.TURN, State.INFER):
@@ -258,30 +266,29 @@ def test_a_corner_handed_over_with_a_fold_pinched_in_is_let_go_for_the_lowest_po
     assert outcome.regrasps <= 1
 
 
-def test_a_hang_the_cell_made_is_turned_to_the_view_showing_the_most_towel(
+def test_a_hang_the_cell_made_is_unfolded_from_the_view_with_the_likeliest_corner(
     handed_pinched: tuple[Outcome, SimWorld, _PinchedAfterHandover, _ViewAreas],
 ) -> None:
     """Presented after the handover, the towel faces the camera however the lowest point
     was grasped: the new holder's wrist turns through three still views a sixth of a
-    revolution apart, then to the widest of them (or its opposite face), and the frame
-    the next step infers from shows as much towel as that view did."""
+    revolution apart, then back to the one whose likeliest corner is the most
+    corner-like (the widest of those), at that very angle, and the next step infers from
+    there."""
     outcome, _, _, views = handed_pinched
     path = _path(outcome)
     presented = path.index(("present", "capture"))
     # Views before the handover: the first step's frame. Then the scan, then the next step's.
     scan = views.views[1 : 1 + SCAN_VIEWS]
-    angles = np.array([wrist for _, wrist, _ in scan])
-    areas = [area for _, _, area in scan]
-    counted = [
-        t.reason for t in outcome.transitions[presented:] if "m^2 of towel in view" in t.reason
-    ]
+    angles = np.array([wrist for _, wrist, _, _ in scan])
+    counted = [t.reason for t in outcome.transitions[presented:] if "m^2 of towel" in t.reason]
     assert len(counted) == SCAN_VIEWS, path
     assert np.allclose(np.abs(np.diff(angles)), SCAN_TURN_RAD, atol=0.01), angles
+    ranks = [
+        (len(GROUPS) if group is None else GROUPS.index(group), -area) for _, _, area, group in scan
+    ]
+    best = angles[ranks.index(min(ranks))]
     inferred = next(v for v in views.views[1 + SCAN_VIEWS - 1 :] if v[0] is State.INFER)
-    best = angles[int(np.argmax(areas))]
-    assert min(abs(inferred[1] - best - k * np.pi) for k in (-1, 0, 1)) < 0.01, (inferred, scan)
-    assert inferred[2] >= 0.9 * max(areas), (inferred, areas)
-    assert max(areas) > min(areas)
+    assert abs(inferred[1] - best) < 0.01, (inferred, scan)
 
 
 def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
