@@ -5,7 +5,9 @@ free arm's first candidate in the frame unfolded from is nearly always
 perception's likeliest corner in view (``perception/corners.py``), and how
 corner-like that is differs between views of one hang: a tip over a layer
 lies at a corner far more often than a square vertex over background, and
-that far more often than any other vertex. So the view whose likeliest corner
+that far more often than any other vertex (8 of 11, 11 of 53 and 7 of 224 within
+5 cm of a neighbouring corner, in 50 frames recorded from development seeds
+2332-2351, scratch). So the view whose likeliest corner
 is the most corner-like is unfolded from; the width breaks ties.
 On 20 development hangs after a handover (seeds 2352-2393, scratch recordings
 of the three scan views, scored by ground truth), the likeliest corner lay
@@ -54,12 +56,10 @@ def scan_view(
     mask: BoolImage | None,
 ) -> ScanView:
     """``mask``: the towel in ``frame`` as the stillness check segmented it (None: none)."""
-    area = 0.0 if mask is None else visible_area_m2(frame, mask)
-    group = None
-    if mask is not None:
-        try:
-            corners = perceive(frame, grasp_pixel, grasp_point).corners
-        except PerceptionError:
-            corners = ()
-        group = corners[0].group if corners else None
-    return ScanView(wrist_rad, group, area)
+    if mask is None:
+        return ScanView(wrist_rad, None, 0.0)
+    try:
+        corners = perceive(frame, grasp_pixel, grasp_point).corners
+    except PerceptionError:
+        corners = ()
+    return ScanView(wrist_rad, corners[0].group if corners else None, visible_area_m2(frame, mask))
