@@ -280,12 +280,7 @@ def test_a_hang_the_cell_made_is_unfolded_from_the_view_with_the_likeliest_corne
     # Views before the handover: the first step's frame. Then the scan, then the next step's.
     scan = views.views[1 : 1 + SCAN_VIEWS]
     angles = np.array([wrist for _, wrist, _, _ in scan])
-    inferred_at = next(
-        i for i in range(presented, len(path)) if outcome.transitions[i].target is State.INFER
-    )
-    counted = [
-        t.reason for t in outcome.transitions[presented:inferred_at] if "m^2 of towel" in t.reason
-    ]
+    counted = [t.reason for t in outcome.transitions[presented:] if "m^2 of towel" in t.reason]
     assert len(counted) == SCAN_VIEWS, path
     assert np.allclose(np.abs(np.diff(angles)), SCAN_TURN_RAD, atol=0.01), angles
     ranks = [
