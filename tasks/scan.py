@@ -1,7 +1,6 @@
 """Which of the holder's still views of a new hang to unfold from.
 
-After a handover, and after the free arm let go of a point before a regrasp,
-the holder turns the towel through a few wrist angles. The
+After a handover the holder turns the towel through a few wrist angles. The
 free arm's first candidate in the frame unfolded from is nearly always
 perception's likeliest corner in view (``perception/corners.py``), and how
 corner-like that is differs between views of one hang: a tip over a layer
@@ -19,13 +18,12 @@ the widest views, and in 8 of the frames then inferred from by the rule before
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 from unfold_towel.errors import PerceptionError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray
-from unfold_towel.perception.corners import GROUPS, CornerCandidate
+from unfold_towel.perception.corners import GROUPS
 from unfold_towel.perception.extent import visible_area_m2
 from unfold_towel.perception.segmentation import BoolImage
 from unfold_towel.tasks.infer import perceive
@@ -56,18 +54,12 @@ def scan_view(
     grasp_pixel: tuple[float, float],
     grasp_point: FloatArray | None,
     mask: BoolImage | None,
-    tried: Callable[[CornerCandidate], bool],
 ) -> ScanView:
-    """``mask``: the towel in ``frame`` as the stillness check segmented it (None: none).
-    ``tried``: whether a corner is a point already grasped and let go. The likeliest
-    corner not tried stands for the view: the towel falls back into much the same hang,
-    and a corner that failed is tried last."""
+    """``mask``: the towel in ``frame`` as the stillness check segmented it (None: none)."""
     if mask is None:
         return ScanView(wrist_rad, None, 0.0)
     try:
         corners = perceive(frame, grasp_pixel, grasp_point).corners
     except PerceptionError:
         corners = ()
-    likeliest = next((c for c in corners if not tried(c)), None)
-    group = None if likeliest is None else likeliest.group
-    return ScanView(wrist_rad, group, visible_area_m2(frame, mask))
+    return ScanView(wrist_rad, corners[0].group if corners else None, visible_area_m2(frame, mask))

@@ -10,13 +10,12 @@ goes HANDOVER (the other gripper lets go), RETURN (that arm home) and PRESENT
 (the new holder lifts the towel to the hold pose). When no target is within the
 free arm's reach, TURN first: the holder's wrist turns the towel half a revolution
 about the vertical, bringing the far side to the free arm, and the step starts over.
-A hang the cell made itself (after PRESENT), and a hang let go by the free arm
-before a regrasp (after RETURN; it falls back into much the same hang, whose view
-offers the points that failed again), is first turned to the face to unfold from:
-CAPTURE and TURN three times, a still view each a sixth of a revolution of the
-wrist apart, then TURN back to the view whose likeliest corner not yet tried looks
-most like one (the widest of those; ``tasks/scan.py``), unless it is the last. A
-holder that drew away in a stretch TURNs back to its hold pose before the first.
+A regrasp TURNs too, after RETURN: the towel falls back into much the same hang once
+let go, and its other face offers other points than the ones that failed.
+A hang the cell made itself (after PRESENT) is first turned to the face to unfold
+from: CAPTURE and TURN three times, a still view each a sixth of a revolution of the
+wrist apart, then TURN back to the view whose likeliest corner looks most like one
+(the widest of those; ``tasks/scan.py``), unless it is the last.
 A dry run ends PLANNED at the first capture after a pretended command.
 """
 

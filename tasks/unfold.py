@@ -377,14 +377,7 @@ class UnfoldTask:
         chain = self.model.arms[self.holder]
         q_holder = self._q_cell()[chain.q_indices]
         mask = self._reference[1] if self._reference is not None else None
-        holder = self._holder_xyz()
-        view = scan_view(
-            frame,
-            float(q_holder[-1]),
-            *self._grasp_in_view(frame),
-            mask,
-            lambda corner: self._was_tried(self._corner_candidates([corner], frame)[0], holder),
-        )
+        view = scan_view(frame, float(q_holder[-1]), *self._grasp_in_view(frame), mask)
         if not self._scan:
             last = view.wrist_rad + (SCAN_VIEWS - 1) * SCAN_TURN_RAD
             self._scan_sign = 1.0 if self._wrist_at(q_holder, (last,)) else -1.0
@@ -1075,13 +1068,7 @@ class UnfoldTask:
             self._after_return is State.CAPTURE
             and self.phase == "unfold"
             and self.strategy is Strategy.TOPOLOGY
+            and self._start_turn()
         ):
-            # Let go, the towel falls back into much the same hang and the same view
-            # offers the same wrong points: look again from the scan's angles, for the
-            # view whose likeliest corner not yet tried looks most like a corner.
-            self._scan = []
-            if self._holder_hold_q is not None:  # drew away in a stretch: back first
-                self._turn_wrist(self._holder_hold_q)
-                return State.TURN, "free arm home; the holder takes the towel back to the hold pose"
-            return State.CAPTURE, "free arm home; turning the towel to the face to unfold from"
+            return State.TURN, "free arm home; turning the towel to show its other face"
         return self._after_return, "free arm home, cloth settled"

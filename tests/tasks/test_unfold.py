@@ -443,28 +443,17 @@ def test_a_point_grasped_and_let_go_is_not_grasped_again_first(
         assert apart > TRIED_WITHIN_M, (earlier, later, apart)
 
 
-def test_a_grasp_let_go_is_looked_at_from_the_scan_views_before_the_next_grasp(
+def test_a_grasp_let_go_turns_the_towel_to_its_other_face_before_the_next_look(
     regrasped: tuple[Outcome, _GraspsFromHolder, _WristAtTransitions],
 ) -> None:
-    """Let go, the towel falls back into much the same hang, so the same view would
-    offer the same wrong points: the holder turns it through the scan's three views a
-    sixth of a revolution apart, as a new hang, and the next step infers from one of
-    them, at that very angle."""
+    """Let go, the towel falls back into much the same hang, so the same frame would
+    offer the same wrong points: the holder turns it half a revolution first."""
     outcome, _, wrist = regrasped
     path = _path(outcome)
     let_go = path.index(("release", "return"))
-    assert path[let_go + 1] in (("return", "capture"), ("return", "turn")), path
-    inferred = next(
-        i for i in range(let_go, len(path)) if outcome.transitions[i].target is State.INFER
-    )
-    views = [
-        wrist.angles[i]
-        for i in range(let_go, inferred)
-        if "m^2 of towel" in outcome.transitions[i].reason
-    ]
-    assert len(views) == SCAN_VIEWS, path[let_go:inferred]
-    assert np.allclose(np.abs(np.diff(views)), SCAN_TURN_RAD, atol=0.01), views
-    assert min(abs(wrist.angles[inferred] - v) for v in views) < 0.01, (views, wrist.angles)
+    assert path[let_go + 1 : let_go + 3] == [("return", "turn"), ("turn", "capture")], path
+    turned = wrist.angles[let_go + 2] - wrist.angles[let_go]
+    assert abs(abs(turned) - np.pi) < 0.01, turned
 
 
 def test_a_towel_slipping_from_the_holder_aborts_safely(
