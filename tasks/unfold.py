@@ -779,14 +779,10 @@ class UnfoldTask:
         for a spread the side length it is planned from (None for a draw taut)."""
         assert chosen.corner_distance_m is not None
         if chosen.corner_distance_m <= self.task.corner_within_m:
-            between = (
-                self.model.tcp_pose(q, self.holder)[:3, 3]
-                - self.model.tcp_pose(q, self.free)[:3, 3]
-            )
             # The cloth between the grippers is at least as long as the straight line:
             # spread most of that at once, then stretch slowly until it pulls taut.
             # Without a size estimate (the baseline), that line stands for the side.
-            apart = float(np.linalg.norm(between))
+            apart = self._apart(q)
             side = chosen.side_length_m or apart
             return State.SPREAD, spread_distances(apart, side), side
         assert chosen.along_m is not None
@@ -914,16 +910,20 @@ class UnfoldTask:
         settled, abort = self._motion_settled("spread")
         if not settled:
             return abort
-        now = self.cell.clock.now()
+        q = self._q_cell()
+        self._watch = TautWatch(self._tare, self._side_m)
         try:
-            trajectory, distance = plan_stretch(
-                self.planner, self.free, self._q_cell(), self._side_m
-            )
+            trajectory, distance = plan_stretch(self.planner, self.free, q, self._side_m)
         except PlanningError as error:
-            self._settle_until = now + self.task.settle_s
+            # Most often the free gripper would come too near the holder's, or leave its
+            # reach: the holder drawing away stretches the side as well.
+            drawn = self._holder_draws_away(q)
+            if drawn is not None:
+                why = f"the {self.free} arm cannot stretch ({error})"
+                return State.STRETCH, f"spread; {why}; {drawn}"
+            self._settle_until = self.cell.clock.now() + self.task.settle_s
             return State.VERIFY, f"spread; cannot stretch further ({error})"
         self._execute(self.free, trajectory, "stretch")
-        self._watch = TautWatch(self._tare, self._side_m)
         return (
             State.STRETCH,
             f"spread; stretching towards {distance:.2f} m until the cloth pulls taut",
@@ -948,30 +948,34 @@ class UnfoldTask:
         result = self._wait(State.VERIFY, "stretch")
         if result is not None and result[0] is State.VERIFY:
             q = self._q_cell()
-            apart = float(
-                np.linalg.norm(
-                    self.model.tcp_pose(q, self.free)[:3, 3]
-                    - self.model.tcp_pose(q, self.holder)[:3, 3]
+            apart = self._apart(q)
+            drawn = self._holder_draws_away(q)
+            if drawn is not None:
+                return State.STRETCH, (
+                    f"stretched to {apart:.2f} m, the {self.free} arm's farthest, not taut; {drawn}"
                 )
-            )
-            if self._holder_hold_q is None:
-                further = STRETCH_FRACTIONS[0] * self._side_m - apart
-                try:
-                    trajectory, distance = plan_holder_stretch(
-                        self.planner, self.holder, q, further
-                    )
-                except PlanningError:
-                    pass
-                else:
-                    self._holder_hold_q = q[self.model.arms[self.holder].q_indices].copy()
-                    self._execute(self.holder, trajectory, "stretch")
-                    return State.STRETCH, (
-                        f"stretched to {apart:.2f} m, the {self.free} arm's farthest, not taut; "
-                        f"the {self.holder} arm draws away by up to {distance:.2f} m"
-                    )
             self._settle_until = self.cell.clock.now() + self.task.settle_s
             return State.VERIFY, f"stretched to {apart:.2f} m, the farthest planned, not taut"
         return result
+
+    def _holder_draws_away(self, q: FloatArray) -> str | None:
+        """Start the holder on along the line from the free gripper, slowly, while the
+        stretch watch reads the pull; what it does, or None when it cannot or already
+        did. Its joints before are kept: the turn after a failed spread starts there."""
+        if self._holder_hold_q is not None:
+            return None
+        further = STRETCH_FRACTIONS[0] * self._side_m - self._apart(q)
+        try:
+            trajectory, distance = plan_holder_stretch(self.planner, self.holder, q, further)
+        except PlanningError:
+            return None
+        self._holder_hold_q = q[self.model.arms[self.holder].q_indices].copy()
+        self._execute(self.holder, trajectory, "stretch")
+        return f"the {self.holder} arm draws away by up to {distance:.2f} m"
+
+    def _apart(self, q: FloatArray) -> float:
+        tcp = self.model.tcp_pose
+        return float(np.linalg.norm(tcp(q, self.free)[:3, 3] - tcp(q, self.holder)[:3, 3]))
 
     def _pull(self) -> tuple[float, float, float] | None:
         q = self._q_cell()

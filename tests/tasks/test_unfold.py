@@ -7,6 +7,8 @@ from typing import Literal
 
 import numpy as np
 import pytest
+import unfold_towel.tasks.unfold as unfold_module
+from unfold_towel.arms.errors import PlanningError
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
@@ -126,6 +128,64 @@ def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open
     assert truth.unfolded
     assert path[-1] == ("verify", "done")
     assert outcome.state is State.DONE
+
+
+
+class _ApartAtTransitions(TaskObserver):
+    """The distance between the TCPs at each transition, and the holder's TCP."""
+
+    def __init__(self, planner: GraspPlanner) -> None:
+        self.world: SimWorld | None = None
+        self.model = planner.cell
+        self.apart: list[float] = []
+        self.holder_xyz: list[np.ndarray] = []
+
+    def transition(self, transition: Transition) -> None:
+        assert self.world is not None
+        left, right = (self.model.tcp_pose(self.world.q, arm)[:3, 3] for arm in ("left", "right"))
+        self.apart.append(float(np.linalg.norm(left - right)))
+        self.holder_xyz.append(left)
+
+
+def test_a_spread_the_free_arm_cannot_stretch_on_from_is_stretched_by_the_holder(
+    config: CellConfig, planner: GraspPlanner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Seed 3's spread of a neighbouring corner (the first test's), with the free arm's
+    stretch refused as a planner refuses one that would bring the grippers too close:
+    the holder draws away instead, until the cloth pulls taut, and the towel is
+    unfolded from the same grasp rather than let go."""
+
+    def refused(*_: object) -> None:
+        raise PlanningError("right trajectory stretch collides: within clearance")
+
+    monkeypatch.setattr(unfold_module, "plan_stretch", refused)
+    judge, apart = _JudgeAtVerify(), _ApartAtTransitions(planner)
+
+    def watch(world: SimWorld) -> None:
+        judge.world = apart.world = world
+
+    outcome, _ = run_scenario(
+        config,
+        planner,
+        seed=3,
+        max_regrasps=0,
+        size=None,
+        style="clean",
+        settle_s=1.5,
+        observers=[judge, apart],
+        on_world=watch,
+    )
+    path = _path(outcome)
+    started = path.index(("spread", "stretch"))
+    reason = outcome.transitions[started].reason
+    assert "cannot stretch" in reason and "left arm draws away" in reason, reason
+    stopped = next(k for k, t in enumerate(outcome.transitions) if t.source is State.STRETCH)
+    assert outcome.transitions[stopped].target is State.VERIFY
+    # The holder, not the free arm, drew the grippers apart.
+    assert apart.apart[stopped] > apart.apart[started] + 0.02
+    assert np.linalg.norm(apart.holder_xyz[stopped] - apart.holder_xyz[started]) > 0.02
+    assert judge.verdicts[-1].unfolded
+    assert outcome.state is State.DONE, path
 
 
 class _JudgeOnEntering(TaskObserver):
