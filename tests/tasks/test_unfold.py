@@ -130,7 +130,6 @@ def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open
     assert outcome.state is State.DONE
 
 
-
 class _ApartAtTransitions(TaskObserver):
     """The distance between the TCPs at each transition, and the holder's TCP."""
 
@@ -178,7 +177,8 @@ def test_a_spread_the_free_arm_cannot_stretch_on_from_is_stretched_by_the_holder
     path = _path(outcome)
     started = path.index(("spread", "stretch"))
     reason = outcome.transitions[started].reason
-    assert "cannot stretch" in reason and "left arm draws away" in reason, reason
+    assert "cannot stretch" in reason, reason
+    assert "left arm draws away" in reason, reason
     stopped = next(k for k, t in enumerate(outcome.transitions) if t.source is State.STRETCH)
     assert outcome.transitions[stopped].target is State.VERIFY
     # The holder, not the free arm, drew the grippers apart.
