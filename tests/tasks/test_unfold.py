@@ -32,6 +32,13 @@ from unfold_towel.tasks.unfold import (
 )
 
 
+class _WorldWatcher(TaskObserver):
+    """An observer that reads the simulated world (ground truth, for judging): the
+    scenario hands it the world before the task runs."""
+
+    world: SimWorld | None = None
+
+
 def run_scenario(
     config: CellConfig,
     planner: GraspPlanner,
@@ -55,6 +62,9 @@ def run_scenario(
     small = config.model_copy(update={"sim": sim, "task": patience})
     _, q = planner.holding_configuration()
     world = SimWorld(small, planner.cell, q, seed)
+    for observer in observers:
+        if isinstance(observer, _WorldWatcher):
+            observer.world = world
     if on_world is not None:
         on_world(world)
     task = UnfoldTask(
@@ -74,11 +84,10 @@ def _assert_safe(world: SimWorld, outcome: Outcome) -> None:
     assert not world._motions
 
 
-class _JudgeAtVerify(TaskObserver):
+class _JudgeAtVerify(_WorldWatcher):
     """Ground truth when the frame the robot's spread check decides on is taken."""
 
     def __init__(self) -> None:
-        self.world: SimWorld | None = None
         self.state = State.START
         self.verdicts: list[Judgement] = []
 
@@ -111,7 +120,6 @@ def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open
         style="clean",
         settle_s=1.5,
         observers=[judge],
-        on_world=lambda world: setattr(judge, "world", world),
     )
     path = _path(outcome)
     assert path.index(("check", "spread")) < path.index(("spread", "stretch"))
@@ -130,11 +138,10 @@ def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open
     assert outcome.state is State.DONE
 
 
-class _ApartAtTransitions(TaskObserver):
+class _ApartAtTransitions(_WorldWatcher):
     """The distance between the TCPs at each transition, and the holder's TCP."""
 
     def __init__(self, planner: GraspPlanner) -> None:
-        self.world: SimWorld | None = None
         self.model = planner.cell
         self.apart: list[float] = []
         self.holder_xyz: list[np.ndarray] = []
@@ -160,9 +167,6 @@ def test_a_spread_the_free_arm_cannot_stretch_on_from_is_stretched_by_the_holder
     monkeypatch.setattr(unfold_module, "plan_stretch", refused)
     judge, apart = _JudgeAtVerify(), _ApartAtTransitions(planner)
 
-    def watch(world: SimWorld) -> None:
-        judge.world = apart.world = world
-
     outcome, _ = run_scenario(
         config,
         planner,
@@ -172,7 +176,6 @@ def test_a_spread_the_free_arm_cannot_stretch_on_from_is_stretched_by_the_holder
         style="clean",
         settle_s=1.5,
         observers=[judge, apart],
-        on_world=watch,
     )
     path = _path(outcome)
     started = path.index(("spread", "stretch"))
@@ -188,14 +191,13 @@ def test_a_spread_the_free_arm_cannot_stretch_on_from_is_stretched_by_the_holder
     assert outcome.state is State.DONE, path
 
 
-class _JudgeOnEntering(TaskObserver):
+class _JudgeOnEntering(_WorldWatcher):
     """Ground truth whenever the task enters ``state``: INFER for every step's frame (the
     one the task infers from, not the frames that only tell whether the towel still
     moves), SPREAD for what the free gripper holds when it starts a spread."""
 
     def __init__(self, state: State) -> None:
         self.state = state
-        self.world: SimWorld | None = None
         self.verdicts: list[Judgement] = []
 
     def transition(self, transition: Transition) -> None:
@@ -203,12 +205,11 @@ class _JudgeOnEntering(TaskObserver):
             self.verdicts.append(self.world.judge())
 
 
-class _PinchedAfterHandover(TaskObserver):
+class _PinchedAfterHandover(_WorldWatcher):
     """Ground truth once the new holder presents the towel: where on the towel each
     gripper's pinched cloth lies."""
 
     def __init__(self) -> None:
-        self.world: SimWorld | None = None
         self.pinched_ab: dict[str, np.ndarray] = {}
 
     def transition(self, transition: Transition) -> None:
@@ -234,7 +235,6 @@ def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_po
         max_regrasps=1,
         style="clean",
         observers=[judge],
-        on_world=lambda world: setattr(judge, "world", world),
     )
     path = _path(outcome)
     first = outcome.transitions[path.index(("plan", "reach"))]
@@ -245,13 +245,12 @@ def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_po
     assert verdict in (("verify", "done"), ("verify", "handover")), verdict
 
 
-class _ViewAreas(TaskObserver):
+class _ViewAreas(_WorldWatcher):
     """The holder's wrist angle, the towel's visible area and the group of perception's
     likeliest corner in each still frame the task goes on from (to a turn or to
     inference), not the frames that only tell whether the towel still moves."""
 
     def __init__(self, planner: GraspPlanner) -> None:
-        self.world: SimWorld | None = None
         self.planner = planner
         self.last: tuple[float, float, str | None] = (0.0, 0.0, None)
         self.views: list[tuple[State, float, float, str | None]] = []
@@ -285,9 +284,6 @@ def handed_pinched(
     """Seed 0, a corner handed over with a fold pinched in, one regrasp."""
     spy, views = _PinchedAfterHandover(), _ViewAreas(planner)
 
-    def watch(world: SimWorld) -> None:
-        spy.world = views.world = world
-
     outcome, world = run_scenario(
         config,
         planner,
@@ -295,7 +291,6 @@ def handed_pinched(
         max_regrasps=1,
         style="pinched_fold",
         observers=[spy, views],
-        on_world=watch,
     )
     return outcome, world, spy, views
 
@@ -361,7 +356,6 @@ def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
         seed=0,
         start="random_point",
         observers=[judge],
-        on_world=lambda world: setattr(judge, "world", world),
     )
     path = _path(outcome)
     assert path[:3] == [("start", "capture"), ("capture", "infer"), ("infer", "plan")]
@@ -429,11 +423,10 @@ def test_a_missed_grasp_tries_the_next_candidate(config: CellConfig, planner: Gr
     assert path.count(("plan", "reach")) >= 2
 
 
-class _GraspsFromHolder(TaskObserver):
+class _GraspsFromHolder(_WorldWatcher):
     """Each planned grasp point, as an offset from the holder's TCP, with the holder."""
 
     def __init__(self) -> None:
-        self.world: SimWorld | None = None
         self.offsets: list[tuple[str, np.ndarray]] = []
 
     def planned(self, step: StepRecord) -> None:
@@ -454,11 +447,10 @@ class _GraspsFromHolder(TaskObserver):
             self.offsets = [(h, turn @ o) for h, o in self.offsets]
 
 
-class _WristAtTransitions(TaskObserver):
+class _WristAtTransitions(_WorldWatcher):
     """The holder's wrist angle at each transition, to see the towel turned."""
 
     def __init__(self, planner: GraspPlanner) -> None:
-        self.world: SimWorld | None = None
         self.chain = planner.cell.arms["left"]
         self.angles: list[float] = []
 
@@ -475,12 +467,7 @@ def regrasped(
     arm holding; of three grasps, two are made while the same arm holds."""
     grasps, wrist = _GraspsFromHolder(), _WristAtTransitions(planner)
 
-    def watch(world: SimWorld) -> None:
-        grasps.world = wrist.world = world
-
-    outcome, _ = run_scenario(
-        config, planner, seed=10, max_regrasps=2, observers=[grasps, wrist], on_world=watch
-    )
+    outcome, _ = run_scenario(config, planner, seed=10, max_regrasps=2, observers=[grasps, wrist])
     return outcome, grasps, wrist
 
 
@@ -545,12 +532,11 @@ def test_the_regrasp_limit_ends_the_run_not_unfolded_or_unfolded(
     assert world.holding("left")
 
 
-class _ClothAtGrasps(TaskObserver):
+class _ClothAtGrasps(_WorldWatcher):
     """Ground truth: for each grasp, how far the cloth nearest the grasp point moved
     between the frame it was planned on and the fingers closing."""
 
     def __init__(self) -> None:
-        self.world: SimWorld | None = None
         self.at_frame = np.zeros((0, 3))
         self.target: np.ndarray | None = None
         self.moved_m: list[float] = []
@@ -583,7 +569,6 @@ def test_a_swinging_towel_is_grasped_only_once_it_has_come_to_rest(
     spy = _ClothAtGrasps()
 
     def swinging(world: SimWorld) -> None:
-        spy.world = world
         # Swung out 17 degrees about the gripper and let go.
         top = world.cloth.gripper_pose("left")[:3, 3]
         c, s = np.cos(0.3), np.sin(0.3)
