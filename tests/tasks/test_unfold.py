@@ -99,6 +99,24 @@ class _JudgeAtVerify(_WorldWatcher):
             self.verdicts.append(self.world.judge())
 
 
+def _clean_corner_spread(
+    config: CellConfig, planner: GraspPlanner, observers: Sequence[TaskObserver]
+) -> Outcome:
+    """Seed 3: a clean hang of a 0.35 x 0.34 m towel whose first grasp takes a
+    neighbouring corner, and no regrasp to spare."""
+    outcome, _ = run_scenario(
+        config,
+        planner,
+        seed=3,
+        max_regrasps=0,
+        size=None,
+        style="clean",
+        settle_s=1.5,
+        observers=observers,
+    )
+    return outcome
+
+
 def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
@@ -111,16 +129,7 @@ def test_a_towel_held_by_a_corner_ends_held_by_two_neighbouring_corners_and_open
     it before that change and just over it after: turned down, though ground truth
     has it open.)"""
     judge = _JudgeAtVerify()
-    outcome, _ = run_scenario(
-        config,
-        planner,
-        seed=3,
-        max_regrasps=0,
-        size=None,
-        style="clean",
-        settle_s=1.5,
-        observers=[judge],
-    )
+    outcome = _clean_corner_spread(config, planner, [judge])
     path = _path(outcome)
     assert path.index(("check", "spread")) < path.index(("spread", "stretch"))
     started = next(t for t in outcome.transitions if t.target is State.STRETCH)
@@ -166,17 +175,7 @@ def test_a_spread_the_free_arm_cannot_stretch_on_from_is_stretched_by_the_holder
 
     monkeypatch.setattr(unfold_module, "plan_stretch", refused)
     judge, apart = _JudgeAtVerify(), _ApartAtTransitions(planner)
-
-    outcome, _ = run_scenario(
-        config,
-        planner,
-        seed=3,
-        max_regrasps=0,
-        size=None,
-        style="clean",
-        settle_s=1.5,
-        observers=[judge, apart],
-    )
+    outcome = _clean_corner_spread(config, planner, [judge, apart])
     path = _path(outcome)
     started = path.index(("spread", "stretch"))
     reason = outcome.transitions[started].reason
