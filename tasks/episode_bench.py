@@ -165,7 +165,8 @@ def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) 
             print(
                 f"[{len(episodes)}/{len(work)}] seed {episode.seed} {episode.strategy}: "
                 f"{episode.result}, {'unfolded' if episode.unfolded else 'not unfolded'}, "
-                f"{episode.regrasps} regrasps, {episode.wall_s:.0f} s",
+                f"{episode.regrasps} regrasps, {episode.episode_s:.1f} s simulated, "
+                f"{episode.wall_s:.0f} s wall",
                 file=sys.stderr,
                 flush=True,
             )

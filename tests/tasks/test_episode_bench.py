@@ -2,11 +2,16 @@
 
 from __future__ import annotations
 
+import statistics
+
+import pytest
 from unfold_towel.configs.cell import CellConfig, SimConfig, TaskConfig
 from unfold_towel.tasks.episode_bench import Episode, run_episode_bench, summarise
 
 
-def test_bench_runs_both_strategies_on_the_same_seeds(config: CellConfig) -> None:
+def test_bench_runs_both_strategies_on_the_same_seeds(
+    config: CellConfig, capsys: pytest.CaptureFixture[str]
+) -> None:
     small = config.model_copy(
         update={
             "sim": SimConfig(towel_size_m=(0.5, 0.4), towel_spacing_m=0.05, style="clean"),
@@ -27,6 +32,14 @@ def test_bench_runs_both_strategies_on_the_same_seeds(config: CellConfig) -> Non
         assert set(row["corners_held"]) == set(config.arms)
         assert set(row["corner_distance_m"]) == set(config.arms)
     assert result["max_regrasps"] == 1
+    # Each episode's progress line gives its simulated seconds, which the summary's
+    # median is taken over, apart from the wall-clock seconds it took.
+    lines = capsys.readouterr().err.splitlines()
+    assert len(lines) == 4, lines
+    simulated = [float(line.split(" s simulated")[0].rsplit(", ", 1)[1]) for line in lines]
+    assert all(line.endswith(" s wall") for line in lines), lines
+    assert abs(statistics.median(simulated[:2]) - result["median_episode_s"]) < 0.1
+    assert abs(statistics.median(simulated[2:]) - result["baseline"]["median_episode_s"]) < 0.1
 
 
 def _done(distances: dict[str, float | None], unfolded: bool) -> Episode:
