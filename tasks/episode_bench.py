@@ -16,13 +16,14 @@ import sys
 import time
 from collections import Counter
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import Any
 
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, sim_cell
+from unfold_towel.tasks.grasp_tally import GraspTally, GraspTruth, summarise_grasps
 from unfold_towel.tasks.states import State
 from unfold_towel.tasks.unfold import Strategy, UnfoldTask
 
@@ -54,6 +55,8 @@ class Episode:
     """Simulated cell time from the first capture to the end."""
     wall_s: float
     reason: str
+    grasps: tuple[GraspTruth, ...] = ()
+    """Ground truth of each grasp made while a corner was held (``grasp_tally``)."""
 
 
 _PLANNERS: dict[str, GraspPlanner] = {}
@@ -74,7 +77,9 @@ def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
     started = time.perf_counter()
     _, q = planner.holding_configuration()
     world = SimWorld(config, model, q, seed)
-    task = UnfoldTask(config, model, planner, sim_cell(world), strategy=strategy)
+    tally = GraspTally(world)
+    task = UnfoldTask(config, model, planner, sim_cell(world), strategy=strategy, observers=[tally])
+    tally.task = task
     outcome = task.run()
     judgement = world.judge()
     return Episode(
@@ -91,6 +96,7 @@ def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
         episode_s=outcome.duration_s,
         wall_s=time.perf_counter() - started,
         reason=outcome.reason,
+        grasps=tuple(tally.grasps),
     )
 
 
@@ -144,6 +150,7 @@ def summarise(episodes: list[Episode]) -> dict[str, Any]:
             }
             for style in sorted({e.style for e in episodes})
         },
+        "grasps": summarise_grasps([g for e in episodes for g in e.grasps]),
     }
 
 
@@ -191,6 +198,7 @@ def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) 
                     arm: None if d is None else round(d, 3)
                     for arm, d in a.corner_distance_m.items()
                 },
+                "grasps": [asdict(g) for g in a.grasps],
                 "baseline": b.result,
                 "baseline_unfolded": b.unfolded,
                 "baseline_reason": b.reason,

@@ -31,7 +31,7 @@ from unfold_towel.robots.sim.depth_camera import capture
 from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_from_point, hang_towel
 from unfold_towel.robots.sim.physics_source import cell_view, seen_corners
 from unfold_towel.robots.sim.towel import TowelSpec
-from unfold_towel.robots.sim.truth import CornerTruth
+from unfold_towel.robots.sim.truth import CORNER_NAMES, CornerTruth
 from unfold_towel.robots.sim.wrist_sensor import WristSensors
 
 ARM_RATE_HZ = 1000.0
@@ -98,6 +98,9 @@ class Judgement:
     enough: a fold pinched in with a corner, or a towel twisted about the line between
     the grippers, keeps it bunched up."""
     on_floor: bool
+    sheets_held: dict[str, int]
+    """Per arm, how many separate sheets of cloth its gripper pinches: a corner caught
+    together with a layer lying behind it counts two, and such a towel cannot hang open."""
 
 
 _EVENT: dict[FaultKind, str] = {
@@ -322,12 +325,14 @@ class SimWorld:
         towel = self.cloth.towel
         size = np.array([towel.width_m, towel.height_m])
         corners_ab = np.array([[0.0, 0.0], [size[0], 0.0], [0.0, size[1]], size])
-        names = ("held", "neighbour_a", "neighbour_b", "opposite")
+        names = CORNER_NAMES
         held: dict[str, str | None] = {}
         nearest: dict[str, float | None] = {}
+        sheets: dict[str, int] = {}
         for arm in self.config.arms:
             pinched = self.cloth.pinched(arm)
             held[arm] = nearest[arm] = None
+            sheets[arm] = len(self.cloth.sheets(pinched))
             if len(pinched):
                 distance = np.linalg.norm(
                     self.towel_ab[pinched][:, None, :] - corners_ab[None], axis=2
@@ -338,24 +343,30 @@ class SimWorld:
         spread = hangs_open = False
         left, right = held.get("left"), held.get("right")
         vertices = self.cloth.vertices()
-        if left is not None and right is not None and left != right:
+        if left is not None and right is not None and neighbouring(left, right):
             a, b = names.index(left), names.index(right)
-            if bin(a ^ b).count("1") == 1:  # corners sharing a side differ in one bit
-                side, other = (size[0], size[1]) if (a ^ b) == 1 else (size[1], size[0])
-                tcps = [self.cell.tcp_pose(self.q, arm)[:3, 3] for arm in ("left", "right")]
-                spread = bool(np.linalg.norm(tcps[0] - tcps[1]) >= SPREAD_FRACTION * side)
-                free_corners = [k for k in range(4) if k not in (a, b)]
-                corner_vertices = [
-                    int(np.argmin(np.linalg.norm(self.towel_ab - corners_ab[k], axis=1)))
-                    for k in free_corners
-                ]
-                line_z = (tcps[0][2] + tcps[1][2]) / 2
-                drops = line_z - vertices[corner_vertices, 2]
-                hangs_open = bool(np.all(drops >= OPEN_FRACTION * other))
+            side, other = (size[0], size[1]) if (a ^ b) == 1 else (size[1], size[0])
+            tcps = [self.cell.tcp_pose(self.q, arm)[:3, 3] for arm in ("left", "right")]
+            spread = bool(np.linalg.norm(tcps[0] - tcps[1]) >= SPREAD_FRACTION * side)
+            free_corners = [k for k in range(4) if k not in (a, b)]
+            corner_vertices = [
+                int(np.argmin(np.linalg.norm(self.towel_ab - corners_ab[k], axis=1)))
+                for k in free_corners
+            ]
+            line_z = (tcps[0][2] + tcps[1][2]) / 2
+            drops = line_z - vertices[corner_vertices, 2]
+            hangs_open = bool(np.all(drops >= OPEN_FRACTION * other))
         on_floor = not any(self.holding(arm) for arm in self.config.arms) or bool(
             vertices[:, 2].max() < 0.05
         )
-        return Judgement(held, nearest, spread, spread and hangs_open, on_floor)
+        return Judgement(held, nearest, spread, spread and hangs_open, on_floor, sheets)
+
+
+def neighbouring(a: str | None, b: str | None) -> bool:
+    """Whether corners named as in CORNER_NAMES share a side: their indices differ in one bit."""
+    if a is None or b is None:
+        return False
+    return bin(CORNER_NAMES.index(a) ^ CORNER_NAMES.index(b)).count("1") == 1
 
 
 class SimArm:

@@ -230,14 +230,11 @@ class ClothWorld:
         self.model.eq_solref[eq[self._pad_points(index, anchors_in_tcp)]] = GRIPPER_SOLREF
         self.data.eq_active[eq] = 1
 
-    def _pad_points(self, index: npt.NDArray[np.int64], anchors: FloatArray) -> list[int]:
-        """Positions in ``index`` of the vertex nearest the TCP on each sheet: each set of
-        caught vertices joined through the grid (a fold or a layer behind pinched with a
-        corner is a sheet of its own, and held as firmly)."""
-        caught = {int(k): i for i, k in enumerate(index)}
-        distance = np.linalg.norm(anchors, axis=1)
-        firm: list[int] = []
-        unseen = set(caught)
+    def sheets(self, vertices: npt.ArrayLike) -> list[npt.NDArray[np.int64]]:
+        """``vertices`` split into the sets joined through the grid among themselves: a fold
+        or a layer behind caught with a corner is a sheet of its own."""
+        unseen = {int(k) for k in np.asarray(vertices, dtype=np.int64)}
+        out = []
         while unseen:
             sheet, frontier = set(), [unseen.pop()]
             while frontier:
@@ -246,8 +243,18 @@ class ClothWorld:
                 joined = self._neighbours[k] & unseen
                 unseen -= joined
                 frontier.extend(joined)
-            firm.append(min((caught[k] for k in sheet), key=lambda i: distance[i]))
-        return firm
+            out.append(np.array(sorted(sheet), dtype=np.int64))
+        return out
+
+    def _pad_points(self, index: npt.NDArray[np.int64], anchors: FloatArray) -> list[int]:
+        """Positions in ``index`` of the vertex nearest the TCP on each sheet, held as
+        firmly as the others on the same sheet are held softly."""
+        position = {int(k): i for i, k in enumerate(index)}
+        distance = np.linalg.norm(anchors, axis=1)
+        return [
+            min((position[int(k)] for k in sheet), key=lambda i: distance[i])
+            for sheet in self.sheets(index)
+        ]
 
     def open(self, name: str) -> None:
         base = self._eq_base[name]

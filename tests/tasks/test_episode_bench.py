@@ -32,6 +32,17 @@ def test_bench_runs_both_strategies_on_the_same_seeds(
         assert set(row["corners_held"]) == set(config.arms)
         assert set(row["corner_distance_m"]) == set(config.arms)
     assert result["max_regrasps"] == 1
+    # The grasp tally: every grasp made while a corner was held, with what it caught.
+    grasps = [g for row in result["per_seed"] for g in row["grasps"]]
+    tally = result["grasps"]
+    assert tally["made"] == len(grasps) >= 2  # at least one grasp per episode
+    assert tally["handovers"] + tally["for_a_corner"] == tally["made"]
+    at_corner = tally["corner_alone"] + tally["corner_with_another_sheet"]
+    assert tally["at_a_neighbouring_corner"] == at_corner == sum(g["at_corner"] for g in grasps)
+    assert all(g["sheets"] >= 1 and g["checked"] for g in grasps)
+    for row in result["per_seed"]:
+        # An unfolded towel was opened by a grasp the tally saw.
+        assert not row["unfolded"] or any(g["opened"] for g in row["grasps"])
     # Each episode's progress line gives its simulated seconds, which the summary's
     # median is taken over, apart from the wall-clock seconds it took.
     lines = capsys.readouterr().err.splitlines()

@@ -162,3 +162,34 @@ def test_a_wrist_turn_turns_the_hanging_towel(config: CellConfig) -> None:
     world.settle(max_s=6.0)
     turned = (heading() - before) % 360.0
     assert turned == pytest.approx(180.0, abs=20.0)
+
+
+def _flat_with_a_corner_folded_in(config: CellConfig, fold_m: float) -> tuple[ClothWorld, int]:
+    """A 0.5 x 0.4 m towel flat across the view, its (0, 0) corner folded in along the
+    line u + v = ``fold_m`` so that it lies 1 cm in front of the layer at (fold_m, fold_m);
+    returns the world and the corner's vertex."""
+    towel = TowelSpec(0.5, 0.4, spacing_m=COARSE)
+    world = ClothWorld(towel, list(config.arms), 0.012)
+    u, v = world.grid_uv[:, 0].copy(), world.grid_uv[:, 1].copy()
+    folded = u + v < fold_m - 1e-9
+    u[folded], v[folded] = fold_m - v[folded], fold_m - u[folded]
+    x = np.where(folded, 0.54, 0.55)  # the camera looks along +x
+    world.set_vertices(np.stack([x, -u, 1.4 - v], axis=1))
+    return world, towel.corner_vertex(Corner.U0_V0)
+
+
+@pytest.mark.parametrize(("fold_m", "sheets"), [(0.0, 1), (0.2, 2)])
+def test_a_corner_folded_over_a_layer_is_pinched_with_that_layer(
+    config: CellConfig, fold_m: float, sheets: int
+) -> None:
+    """The ground truth the episode benchmark's grasp tally reads: a gripper closing on a
+    corner lying over another layer holds two sheets, on a bare corner one."""
+    world, corner = _flat_with_a_corner_folded_in(config, fold_m)
+    name = next(iter(config.arms))
+    pose = np.eye(4)
+    pose[:3, 3] = world.vertices()[corner] + [0.002, 0.0, 0.0]
+    world.set_gripper_pose(name, pose)
+    assert world.close(name) >= 1
+    pinched = world.pinched(name)
+    assert corner in pinched
+    assert len(world.sheets(pinched)) == sheets

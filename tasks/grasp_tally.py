@@ -1,0 +1,83 @@
+"""What each grasp of a simulated episode really caught: for ``bench episodes`` only.
+
+An episode's end says whether the towel was unfolded, not which grasp failed
+and why. Read from the simulation's ground truth at each check after a grasp
+made while a corner is held, and again when the spread check ends, these
+records split the per-grasp odds into their factors: did the free gripper take
+a corner next to the held one, did it take that corner alone or with a layer
+of cloth lying behind it (a corner that is a tip over a layer is the likeliest
+corner perception names, and fingers reaching it from behind pass through
+that layer), and did the towel then hang open. The pipeline never sees them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+from unfold_towel.robots.sim.backend import SimWorld, neighbouring
+from unfold_towel.tasks.observe import TaskObserver
+from unfold_towel.tasks.states import State, Transition
+from unfold_towel.tasks.unfold import UnfoldTask
+
+
+@dataclass
+class GraspTruth:
+    at_corner: bool
+    """The free gripper pinches a corner next to the one the holder pinches."""
+    sheets: int
+    """Separate sheets of cloth the free gripper pinches (see ``Judgement.sheets_held``)."""
+    checked: str = ""
+    """The state the task's check after the grasp went to (handover, spread, taut, release)."""
+    opened: bool | None = None
+    """Ground truth when the spread check after this grasp ended: the towel unfolded.
+    None when no spread check followed."""
+
+
+class GraspTally(TaskObserver):
+    def __init__(self, world: SimWorld) -> None:
+        self.world = world
+        self.task: UnfoldTask | None = None
+        self.grasps: list[GraspTruth] = []
+
+    def transition(self, transition: Transition) -> None:
+        task = self.task
+        if task is None:
+            return
+        if transition.source is State.RETREAT and transition.target is State.CHECK:
+            if task.phase != "unfold":
+                return
+            judgement = self.world.judge()
+            free, holder = judgement.corners_held[task.free], judgement.corners_held[task.holder]
+            self.grasps.append(
+                GraspTruth(neighbouring(free, holder), judgement.sheets_held[task.free])
+            )
+        elif transition.source is State.CHECK and self.grasps and not self.grasps[-1].checked:
+            self.grasps[-1].checked = transition.target.value
+        elif (
+            transition.source is State.VERIFY
+            and transition.target is not State.VERIFY
+            and self.grasps
+            and self.grasps[-1].opened is None
+        ):
+            self.grasps[-1].opened = self.world.judge().unfolded
+
+
+def summarise_grasps(grasps: list[GraspTruth]) -> dict[str, Any]:
+    """Counts over grasps: handovers to the lowest point aside, how many took a
+    neighbouring corner, alone or with another sheet, and how many of those opened."""
+    for_corner = [g for g in grasps if g.checked != State.HANDOVER.value]
+    at_corner = [g for g in for_corner if g.at_corner]
+    alone = [g for g in at_corner if g.sheets == 1]
+    more = [g for g in at_corner if g.sheets > 1]
+    return {
+        "made": len(grasps),
+        "handovers": len(grasps) - len(for_corner),
+        "for_a_corner": len(for_corner),
+        "at_a_neighbouring_corner": len(at_corner),
+        "corner_alone": len(alone),
+        "corner_with_another_sheet": len(more),
+        "opened_corner_alone": sum(bool(g.opened) for g in alone),
+        "opened_corner_with_another_sheet": sum(bool(g.opened) for g in more),
+        "opened_elsewhere": sum(bool(g.opened) for g in for_corner if not g.at_corner),
+    }
