@@ -23,7 +23,12 @@ from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, sim_cell
-from unfold_towel.tasks.grasp_tally import GraspTally, GraspTruth, summarise_grasps
+from unfold_towel.tasks.grasp_tally import (
+    GraspTally,
+    GraspTruth,
+    describe_grasps,
+    summarise_grasps,
+)
 from unfold_towel.tasks.states import State
 from unfold_towel.tasks.unfold import Strategy, UnfoldTask
 
@@ -172,7 +177,8 @@ def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) 
             print(
                 f"[{len(episodes)}/{len(work)}] seed {episode.seed} {episode.strategy}: "
                 f"{episode.result}, {'unfolded' if episode.unfolded else 'not unfolded'}, "
-                f"{episode.regrasps} regrasps, {episode.episode_s:.1f} s simulated, "
+                f"{episode.regrasps} regrasps, {describe_grasps(episode.grasps)}, "
+                f"{episode.episode_s:.1f} s simulated, "
                 f"{episode.wall_s:.0f} s wall",
                 file=sys.stderr,
                 flush=True,

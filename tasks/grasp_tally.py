@@ -81,3 +81,15 @@ def summarise_grasps(grasps: list[GraspTruth]) -> dict[str, Any]:
         "opened_corner_with_another_sheet": sum(bool(g.opened) for g in more),
         "opened_elsewhere": sum(bool(g.opened) for g in for_corner if not g.at_corner),
     }
+
+
+def describe_grasps(grasps: tuple[GraspTruth, ...]) -> str:
+    """One episode's tally for its progress line, so that a run stopped early still
+    shows where its grasps went."""
+    counts = summarise_grasps(list(grasps))
+    return (
+        f"{counts['made']} grasps ({counts['handovers']} handovers, "
+        f"{counts['at_a_neighbouring_corner']} at a corner, "
+        f"{counts['corner_with_another_sheet']} of them with another sheet, "
+        f"{counts['opened_corner_alone'] + counts['opened_corner_with_another_sheet']} opened)"
+    )

@@ -49,6 +49,10 @@ def test_bench_runs_both_strategies_on_the_same_seeds(
     assert len(lines) == 4, lines
     simulated = [float(line.split(" s simulated")[0].rsplit(", ", 1)[1]) for line in lines]
     assert all(line.endswith(" s wall") for line in lines), lines
+    # And its grasp tally, as the summary counts it.
+    made = [int(line.split(" grasps (")[0].rsplit(", ", 1)[1]) for line in lines]
+    assert sum(made[:2]) == result["grasps"]["made"]
+    assert sum(made[2:]) == result["baseline"]["grasps"]["made"]
     assert abs(statistics.median(simulated[:2]) - result["median_episode_s"]) < 0.1
     assert abs(statistics.median(simulated[2:]) - result["baseline"]["median_episode_s"]) < 0.1
 
