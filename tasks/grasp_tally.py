@@ -17,6 +17,7 @@ from typing import Any
 
 from unfold_towel.robots.sim.backend import SimWorld, neighbouring
 from unfold_towel.tasks.observe import TaskObserver
+from unfold_towel.tasks.records import Candidate, StepRecord
 from unfold_towel.tasks.states import State, Transition
 from unfold_towel.tasks.unfold import UnfoldTask
 
@@ -27,6 +28,8 @@ class GraspTruth:
     """The free gripper pinches a corner next to the one the holder pinches."""
     sheets: int
     """Separate sheets of cloth the free gripper pinches (see ``Judgement.sheets_held``)."""
+    target: str
+    """What the task aimed at (``target_kind``)."""
     checked: str = ""
     """The state the task's check after the grasp went to (handover, spread, taut, release)."""
     opened: bool | None = None
@@ -39,6 +42,10 @@ class GraspTally(TaskObserver):
         self.world = world
         self.task: UnfoldTask | None = None
         self.grasps: list[GraspTruth] = []
+        self._target = ""
+
+    def planned(self, step: StepRecord) -> None:
+        self._target = target_kind(step.target)
 
     def transition(self, transition: Transition) -> None:
         task = self.task
@@ -50,7 +57,9 @@ class GraspTally(TaskObserver):
             judgement = self.world.judge()
             free, holder = judgement.corners_held[task.free], judgement.corners_held[task.holder]
             self.grasps.append(
-                GraspTruth(neighbouring(free, holder), judgement.sheets_held[task.free])
+                GraspTruth(
+                    neighbouring(free, holder), judgement.sheets_held[task.free], self._target
+                )
             )
         elif transition.source is State.CHECK and self.grasps and not self.grasps[-1].checked:
             self.grasps[-1].checked = transition.target.value
@@ -63,9 +72,30 @@ class GraspTally(TaskObserver):
             self.grasps[-1].opened = self.world.judge().unfolded
 
 
+def target_kind(candidate: Candidate | None) -> str:
+    """A corner in view by its group (``perception.corners.GROUPS``), else "lowest_point"
+    or "mapped" (a target topology placed on the unfolded towel)."""
+    if candidate is None:
+        return ""
+    if candidate.corner_group is not None:
+        return candidate.corner_group
+    return "lowest_point" if candidate.source.startswith("lowest point") else "mapped"
+
+
 def summarise_grasps(grasps: list[GraspTruth]) -> dict[str, Any]:
     """Counts over grasps: handovers to the lowest point aside, how many took a
-    neighbouring corner, alone or with another sheet, and how many of those opened."""
+    neighbouring corner, alone or with another sheet, and how many of those opened;
+    and the same per kind of target."""
+    return {
+        **_counts(grasps),
+        "by_target": {
+            kind: _counts([g for g in grasps if g.target == kind])
+            for kind in sorted({g.target for g in grasps})
+        },
+    }
+
+
+def _counts(grasps: list[GraspTruth]) -> dict[str, int]:
     for_corner = [g for g in grasps if g.checked != State.HANDOVER.value]
     at_corner = [g for g in for_corner if g.at_corner]
     alone = [g for g in at_corner if g.sheets == 1]

@@ -37,6 +37,8 @@ class Candidate:
     """A corner taken from a hold the cell was handed: if the spread fails, the fault is
     likelier in that hold (cloth pinched in with it) than in the corner, so the other
     gripper lets go rather than this one."""
+    corner_group: str | None = None
+    """For a corner in view, perception's group for it (``perception.corners.GROUPS``)."""
 
 
 @dataclass
@@ -49,6 +51,8 @@ class StepRecord:
     inference: Inference | None = None
     candidates: list[Candidate] = field(default_factory=list)
     plan: GraspPlan | None = None
+    target: Candidate | None = None
+    """The candidate ``plan`` grasps."""
     spread: SpreadCheck | None = None
     spread_frame: DepthFrame | None = None
     taut_frame: DepthFrame | None = None

@@ -577,6 +577,7 @@ class UnfoldTask:
                 None,
                 f"corner in view ({c.angle_deg:.0f} deg)",
                 shortest,
+                corner_group=c.group,
             )
             for c in corners[: self.task.grasp_candidates]
         ]
@@ -604,7 +605,7 @@ class UnfoldTask:
                 if unspreadable is not None:
                     errors.append(unspreadable)
                     continue
-                step.plan, self._chosen = plan, candidate
+                step.plan, step.target, self._chosen = plan, candidate, candidate
                 self._chosen_offset = candidate.point_in_base - self._holder_xyz()
                 if self.phase == "unfold":
                     # Every grasp after the first one made while a corner is held is a regrasp.

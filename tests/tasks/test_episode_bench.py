@@ -6,7 +6,9 @@ import statistics
 
 import pytest
 from unfold_towel.configs.cell import CellConfig, SimConfig, TaskConfig
+from unfold_towel.perception.corners import GROUPS
 from unfold_towel.tasks.episode_bench import Episode, run_episode_bench, summarise
+from unfold_towel.tasks.grasp_tally import GraspTruth, summarise_grasps
 
 
 def test_bench_runs_both_strategies_on_the_same_seeds(
@@ -40,6 +42,9 @@ def test_bench_runs_both_strategies_on_the_same_seeds(
     at_corner = tally["corner_alone"] + tally["corner_with_another_sheet"]
     assert tally["at_a_neighbouring_corner"] == at_corner == sum(g["at_corner"] for g in grasps)
     assert all(g["sheets"] >= 1 and g["checked"] for g in grasps)
+    kinds = {*GROUPS, "lowest_point", "mapped"}
+    assert all(g["target"] in kinds for g in grasps), grasps
+    assert sum(t["made"] for t in tally["by_target"].values()) == tally["made"]
     for row in result["per_seed"]:
         # An unfolded towel was opened by a grasp the tally saw.
         assert not row["unfolded"] or any(g["opened"] for g in row["grasps"])
@@ -86,3 +91,27 @@ def test_a_false_done_a_few_centimetres_from_a_corner_counts_as_a_near_miss() ->
     )
     assert summary["false_unfolded"] == 3
     assert summary["false_unfolded_near_miss"] == 1
+
+
+def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_caught() -> None:
+    tally = summarise_grasps(
+        [
+            GraspTruth(False, 1, "lowest_point", checked="handover"),
+            GraspTruth(True, 2, "square_over_cloth", checked="spread", opened=False),
+            GraspTruth(True, 1, "square_over_background", checked="spread", opened=True),
+            GraspTruth(False, 1, "not_square", checked="taut"),
+            GraspTruth(False, 1, "mapped", checked="spread", opened=True),
+        ]
+    )
+    assert (tally["made"], tally["handovers"], tally["for_a_corner"]) == (5, 1, 4)
+    assert tally["at_a_neighbouring_corner"] == 2
+    assert (tally["corner_alone"], tally["corner_with_another_sheet"]) == (1, 1)
+    assert (tally["opened_corner_alone"], tally["opened_corner_with_another_sheet"]) == (1, 0)
+    assert tally["opened_elsewhere"] == 1
+    tip = tally["by_target"]["square_over_cloth"]
+    assert (
+        tip["made"],
+        tip["corner_with_another_sheet"],
+        tip["opened_corner_with_another_sheet"],
+    ) == (1, 1, 0)
+    assert tally["by_target"]["lowest_point"]["handovers"] == 1
