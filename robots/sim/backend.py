@@ -100,7 +100,8 @@ class Judgement:
     on_floor: bool
     sheets_held: dict[str, int]
     """Per arm, how many separate sheets of cloth its gripper pinches: a corner caught
-    together with a layer lying behind it counts two, and such a towel cannot hang open."""
+    together with a layer lying behind it counts two, and that layer keeps the towel
+    bunched up however far the grippers spread it."""
 
 
 _EVENT: dict[FaultKind, str] = {

@@ -247,8 +247,8 @@ class ClothWorld:
         return out
 
     def _pad_points(self, index: npt.NDArray[np.int64], anchors: FloatArray) -> list[int]:
-        """Positions in ``index`` of the vertex nearest the TCP on each sheet, held as
-        firmly as the others on the same sheet are held softly."""
+        """Positions in ``index`` of the vertex nearest the TCP on each sheet: held firmly,
+        the rest of the sheet softly (CAUGHT_SOLREF)."""
         position = {int(k): i for i, k in enumerate(index)}
         distance = np.linalg.norm(anchors, axis=1)
         return [
