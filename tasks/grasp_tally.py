@@ -17,7 +17,7 @@ from typing import Any
 
 from unfold_towel.robots.sim.backend import SimWorld, neighbouring
 from unfold_towel.tasks.observe import TaskObserver
-from unfold_towel.tasks.records import Candidate, StepRecord
+from unfold_towel.tasks.records import Candidate
 from unfold_towel.tasks.states import State, Transition
 from unfold_towel.tasks.unfold import UnfoldTask
 
@@ -42,10 +42,6 @@ class GraspTally(TaskObserver):
         self.world = world
         self.task: UnfoldTask | None = None
         self.grasps: list[GraspTruth] = []
-        self._target = ""
-
-    def planned(self, step: StepRecord) -> None:
-        self._target = target_kind(step.target)
 
     def transition(self, transition: Transition) -> None:
         task = self.task
@@ -58,7 +54,9 @@ class GraspTally(TaskObserver):
             free, holder = judgement.corners_held[task.free], judgement.corners_held[task.holder]
             self.grasps.append(
                 GraspTruth(
-                    neighbouring(free, holder), judgement.sheets_held[task.free], self._target
+                    neighbouring(free, holder),
+                    judgement.sheets_held[task.free],
+                    target_kind(task.steps[-1].target),
                 )
             )
         elif transition.source is State.CHECK and self.grasps and not self.grasps[-1].checked:
@@ -116,7 +114,7 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, int]:
 def describe_grasps(grasps: tuple[GraspTruth, ...]) -> str:
     """One episode's tally for its progress line, so that a run stopped early still
     shows where its grasps went."""
-    counts = summarise_grasps(list(grasps))
+    counts = _counts(list(grasps))
     return (
         f"{counts['made']} grasps ({counts['handovers']} handovers, "
         f"{counts['at_a_neighbouring_corner']} at a corner, "

@@ -146,7 +146,6 @@ class UnfoldTask:
         self._deadline = 0.0
         self._settle_until = 0.0
         self._candidates: list[Candidate] = []
-        self._chosen: Candidate | None = None
         self._chosen_offset = np.zeros(3)
         """The chosen point from the holder's TCP when it was planned: the holder may move
         (drawing away in a stretch) before the point is let go."""
@@ -174,6 +173,11 @@ class UnfoldTask:
         self._scan_sign = 1.0
 
     # --- the loop ------------------------------------------------------------------
+
+    @property
+    def _chosen(self) -> Candidate | None:
+        """The candidate the present step's plan grasps."""
+        return self.steps[-1].target if self.steps else None
 
     def run(self) -> Outcome:
         handlers: dict[State, Callable[[], tuple[State, str] | None]] = {
@@ -605,7 +609,7 @@ class UnfoldTask:
                 if unspreadable is not None:
                     errors.append(unspreadable)
                     continue
-                step.plan, step.target, self._chosen = plan, candidate, candidate
+                step.plan, step.target = plan, candidate
                 self._chosen_offset = candidate.point_in_base - self._holder_xyz()
                 if self.phase == "unfold":
                     # Every grasp after the first one made while a corner is held is a regrasp.

@@ -326,7 +326,6 @@ class SimWorld:
         towel = self.cloth.towel
         size = np.array([towel.width_m, towel.height_m])
         corners_ab = np.array([[0.0, 0.0], [size[0], 0.0], [0.0, size[1]], size])
-        names = CORNER_NAMES
         held: dict[str, str | None] = {}
         nearest: dict[str, float | None] = {}
         sheets: dict[str, int] = {}
@@ -340,12 +339,12 @@ class SimWorld:
                 ).min(axis=0)
                 k = int(np.argmin(distance))
                 nearest[arm] = float(distance[k])
-                held[arm] = names[k] if distance[k] <= NEIGHBOUR_WITHIN_M else None
+                held[arm] = CORNER_NAMES[k] if distance[k] <= NEIGHBOUR_WITHIN_M else None
         spread = hangs_open = False
         left, right = held.get("left"), held.get("right")
         vertices = self.cloth.vertices()
         if left is not None and right is not None and neighbouring(left, right):
-            a, b = names.index(left), names.index(right)
+            a, b = CORNER_NAMES.index(left), CORNER_NAMES.index(right)
             side, other = (size[0], size[1]) if (a ^ b) == 1 else (size[1], size[0])
             tcps = [self.cell.tcp_pose(self.q, arm)[:3, 3] for arm in ("left", "right")]
             spread = bool(np.linalg.norm(tcps[0] - tcps[1]) >= SPREAD_FRACTION * side)
