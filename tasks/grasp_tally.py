@@ -2,7 +2,7 @@
 
 An episode's end says whether the towel was unfolded, not which grasp failed
 and why. Read from the simulation's ground truth at each check after a grasp
-made while a corner is held, and again when the spread check ends, these
+made while a corner is held, and again when the spread check takes its frame, these
 records split the per-grasp odds into their factors: did the free gripper take
 a corner next to the held one, did it take that corner alone or with a layer
 of cloth lying behind it (a corner that is a tip over a layer is the likeliest
@@ -15,6 +15,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+from unfold_towel.frame import DepthFrame
 from unfold_towel.robots.sim.backend import SimWorld, neighbouring
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate
@@ -33,8 +34,11 @@ class GraspTruth:
     checked: str = ""
     """The state the task's check after the grasp went to (handover, spread, taut, release)."""
     opened: bool | None = None
-    """Ground truth when the spread check after this grasp ended: the towel unfolded.
-    None when no spread check followed."""
+    """Ground truth when the spread check after this grasp took its frame: the towel
+    unfolded. None when no spread check followed. Judged then, not when the check ends:
+    a check that turns the spread down lets go in the same turn of the loop."""
+    believed: bool | None = None
+    """The spread check found the towel unfolded. None when no spread check followed."""
 
 
 class GraspTally(TaskObserver):
@@ -65,8 +69,15 @@ class GraspTally(TaskObserver):
             transition.source is State.VERIFY
             and transition.target is not State.VERIFY
             and self.grasps
-            and self.grasps[-1].opened is None
+            and self.grasps[-1].believed is None
         ):
+            self.grasps[-1].believed = transition.target is State.DONE
+
+    def captured(self, frame: DepthFrame) -> None:
+        task = self.task
+        if task is None or task.state is not State.VERIFY or not self.grasps:
+            return
+        if self.grasps[-1].opened is None:
             self.grasps[-1].opened = self.world.judge().unfolded
 
 
@@ -108,6 +119,7 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, int]:
         "opened_corner_alone": sum(bool(g.opened) for g in alone),
         "opened_corner_with_another_sheet": sum(bool(g.opened) for g in more),
         "opened_elsewhere": sum(bool(g.opened) for g in for_corner if not g.at_corner),
+        "opened_turned_down": sum(bool(g.opened) and g.believed is False for g in for_corner),
     }
 
 
@@ -119,5 +131,6 @@ def describe_grasps(grasps: tuple[GraspTruth, ...]) -> str:
         f"{counts['made']} grasps ({counts['handovers']} handovers, "
         f"{counts['at_a_neighbouring_corner']} at a corner, "
         f"{counts['corner_with_another_sheet']} of them with another sheet, "
-        f"{counts['opened_corner_alone'] + counts['opened_corner_with_another_sheet']} opened)"
+        f"{counts['opened_corner_alone'] + counts['opened_corner_with_another_sheet']} opened, "
+        f"{counts['opened_turned_down']} of all opened turned down by the check)"
     )

@@ -48,6 +48,13 @@ def test_bench_runs_both_strategies_on_the_same_seeds(
     for row in result["per_seed"]:
         # An unfolded towel was opened by a grasp the tally saw.
         assert not row["unfolded"] or any(g["opened"] for g in row["grasps"])
+    # A spread check both judged and gave its verdict; the task's own belief ends an
+    # episode at once, so only an episode's last grasp can be believed.
+    assert all((g["opened"] is None) == (g["believed"] is None) for g in grasps)
+    for row in result["per_seed"]:
+        believed = [g["believed"] for g in row["grasps"]]
+        assert not any(believed[:-1])
+        assert bool(believed and believed[-1]) == (row["ours"] == "done")
     # Each episode's progress line gives its simulated seconds, which the summary's
     # median is taken over, apart from the wall-clock seconds it took.
     lines = capsys.readouterr().err.splitlines()
@@ -98,9 +105,11 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
         [
             GraspTruth(False, 1, "lowest_point", checked="handover"),
             GraspTruth(True, 2, "square_over_cloth", checked="spread", opened=False),
-            GraspTruth(True, 1, "square_over_background", checked="spread", opened=True),
+            GraspTruth(
+                True, 1, "square_over_background", checked="spread", opened=True, believed=True
+            ),
             GraspTruth(False, 1, "not_square", checked="taut"),
-            GraspTruth(False, 1, "mapped", checked="spread", opened=True),
+            GraspTruth(False, 1, "mapped", checked="spread", opened=True, believed=False),
         ]
     )
     assert (tally["made"], tally["handovers"], tally["for_a_corner"]) == (5, 1, 4)
@@ -108,6 +117,7 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
     assert (tally["corner_alone"], tally["corner_with_another_sheet"]) == (1, 1)
     assert (tally["opened_corner_alone"], tally["opened_corner_with_another_sheet"]) == (1, 0)
     assert tally["opened_elsewhere"] == 1
+    assert tally["opened_turned_down"] == 1  # the check missed the mapped grasp's spread
     tip = tally["by_target"]["square_over_cloth"]
     assert (
         tip["made"],
