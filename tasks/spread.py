@@ -95,21 +95,17 @@ STRETCH_SPEED_SCALE = 0.1
 millimetres of where the cloth came taut, and that the pull read is the cloth's weight and
 tension, not its swing."""
 TAUT_RATIO = 3.0
-"""Past the shortest side the towel may have, the cloth between the grippers is taut
-when it pulls the free gripper towards the holder this many times harder than it pulls
-it down: a slack top edge hangs in a curve that carries little tension, a straight one
-carries its sag's load at a shallow angle."""
+"""Past the side estimate, the cloth between the grippers is taut when it pulls the free
+gripper towards the holder this many times harder than it pulls it down: a slack top
+edge hangs in a curve that carries little tension, a straight one carries its sag's load
+at a shallow angle."""
 TAUT_MIN_N = 1.0
 """... and at least this hard, clear of the sensor's noise when little weight is held."""
 PULL_LIMIT_N = 15.0
-"""Short of the shortest side the towel may have, only this pull stops the stretch: a
-towel held by its corners needs at least that spread (its top edge sags taut well before
-it is straight), and this is about what a parallel gripper's pinch holds cloth against
-before it slips. Not short of the side a square would have: a towel's short side is
-shorter, and stretched past it the cloth chatters in the pinch, so that the pull limit,
-read in a row, holds late (development seed 2637: a 0.49 m side stretched to 0.61 m, at
-29 N, towards the 0.60 m a square hung as far would have; the ratio rule held from
-0.50 m, and the overstretched towel hung open but failed the check)."""
+"""Short of the side estimate, only this pull stops the stretch: the spread that the
+estimate asks for is what a towel held by its corners needs (its top edge sags taut well
+before it is straight), and this is about what a parallel gripper's pinch holds cloth
+against before it slips."""
 TAUT_TICKS = 5
 """Readings in a row over the limit: cloth squeezed in the fingers chatters, and one
 reading of a spike is not tension."""
@@ -121,9 +117,7 @@ class TautWatch:
 
     tare_n: FloatArray
     """The free arm's reading with its gripper empty, just before it closed."""
-    ratio_from_m: float
-    """The grippers' distance from which the sideways-over-down rule may stop the stretch:
-    the shortest side the towel may have. Short of it, only PULL_LIMIT_N does."""
+    side_m: float
     over: int = 0
 
     def update(
@@ -133,7 +127,7 @@ class TautWatch:
         should stop; None while it should go on."""
         along, down = pull_along(force_n - self.tare_n, holder_tcp, free_tcp)
         apart = float(np.linalg.norm(free_tcp[:3, 3] - holder_tcp[:3, 3]))
-        self.over = self.over + 1 if taut(along, down, apart >= self.ratio_from_m) else 0
+        self.over = self.over + 1 if taut(along, down, apart >= self.side_m) else 0
         return (apart, along, down) if self.over >= TAUT_TICKS else None
 
 
@@ -362,13 +356,13 @@ def pull_along(
     return float(force_n @ towards), float(-force_n[2])
 
 
-def taut(along_n: float, down_n: float, past_shortest: bool) -> bool:
-    """The pull limit holds everywhere: past the shortest side, a top edge drawn down hard (the
+def taut(along_n: float, down_n: float, past_estimate: bool) -> bool:
+    """The pull limit holds everywhere: past the estimate, a top edge drawn down hard (the
     holder above the free gripper, or cloth caught under it) pulls down too, and the ratio
     alone let a stretch on development seed 2324 run to 128 N towards the holder."""
     if along_n >= PULL_LIMIT_N:
         return True
-    return past_shortest and along_n >= max(TAUT_MIN_N, TAUT_RATIO * abs(down_n))
+    return past_estimate and along_n >= max(TAUT_MIN_N, TAUT_RATIO * abs(down_n))
 
 
 def fold_only_at_holder(check: SpreadCheck) -> bool:

@@ -916,8 +916,7 @@ class UnfoldTask:
         if not settled:
             return abort
         q = self._q_cell()
-        shortest = self._chosen.shortest_side_m if self._chosen is not None else None
-        self._watch = TautWatch(self._tare, min(self._side_m, shortest or self._side_m))
+        self._watch = TautWatch(self._tare, self._side_m)
         try:
             trajectory, distance = plan_stretch(self.planner, self.free, q, self._side_m)
         except PlanningError as error:

@@ -16,7 +16,6 @@ from unfold_towel.tasks.spread import (
     plan_holder_stretch,
     plan_stretch,
     pull_along,
-    shortest_side,
     taut,
 )
 
@@ -34,7 +33,7 @@ def test_the_pull_is_split_towards_the_holder_and_down() -> None:
     assert down == 1.5
 
 
-def test_past_the_shortest_side_slack_cloth_hangs_and_taut_cloth_pulls_sideways() -> None:
+def test_past_the_estimate_slack_cloth_hangs_and_taut_cloth_pulls_sideways() -> None:
     assert not taut(0.6, 1.4, True)  # a slack top edge: its weight, a little sideways
     assert not taut(2.7, 2.0, True)  # drawing tight, not yet straight
     assert taut(8.3, 0.5, True)  # straight: the pull is sideways
@@ -42,14 +41,14 @@ def test_past_the_shortest_side_slack_cloth_hangs_and_taut_cloth_pulls_sideways(
     assert not taut(-5.0, 0.0, True)  # pushed away from the holder is not a pull
 
 
-def test_past_the_shortest_side_the_pull_limit_still_stops_it() -> None:
+def test_past_the_estimate_the_pull_limit_still_stops_it() -> None:
     """Drawn down as hard as sideways, the ratio never holds; the pinch slips all the same."""
     assert not taut(0.9 * PULL_LIMIT_N, PULL_LIMIT_N, True)
     assert taut(PULL_LIMIT_N, PULL_LIMIT_N, True)
     assert taut(128.4, 33.9 * 4, True)
 
 
-def test_short_of_the_shortest_side_only_the_pull_limit_stops_it() -> None:
+def test_short_of_the_estimate_only_the_pull_limit_stops_it() -> None:
     assert not taut(8.3, 0.5, False)  # a corner's top edge sags taut before it is straight
     assert taut(PULL_LIMIT_N, 3.0, False)
 
@@ -57,7 +56,7 @@ def test_short_of_the_shortest_side_only_the_pull_limit_stops_it() -> None:
 def test_the_watch_stops_on_a_pull_held_not_on_a_spike() -> None:
     holder, free = _tcp(0.6, 0.3, 1.2), _tcp(0.6, -0.2, 1.2)
     offset = np.array([0.4, -0.3, 0.2])
-    watch = TautWatch(offset, ratio_from_m=0.4)  # 0.5 m apart: past the shortest side
+    watch = TautWatch(offset, side_m=0.4)  # 0.5 m apart: past the estimate
     sideways = offset + np.array([0.0, 6.0, -1.0])
     hanging = offset + np.array([0.0, 0.5, -1.5])
     for _ in range(TAUT_TICKS - 1):
@@ -69,20 +68,6 @@ def test_the_watch_stops_on_a_pull_held_not_on_a_spike() -> None:
     assert stop is not None
 
     np.testing.assert_allclose(stop, (0.5, 6.0, 1.0))
-
-
-def test_a_short_side_pulled_taut_stops_the_stretch_before_a_square_would() -> None:
-    """Development seed 2637: a 0.49 x 0.72 m towel hung 0.85 m from a corner, as far as
-    a square of 0.60 m side would. Held by its neighbouring corner across the short
-    side, at 0.50 m apart the cloth pulled 1.8 N towards the holder and 0.5 N down:
-    taut. Watched from the shortest side the hang allows (0.38 m) the stretch stops
-    there; held off until the square's side, it went on to 0.61 m."""
-    holder, free = _tcp(0.55, 0.0, 1.4), _tcp(0.57, -0.50, 1.4)
-    pull = np.array([0.0, 1.8, -0.5])
-    watched = TautWatch(np.zeros(3), ratio_from_m=shortest_side(0.85))
-    square = TautWatch(np.zeros(3), ratio_from_m=0.85 / np.sqrt(2.0))
-    assert [watched.update(pull, holder, free) for _ in range(TAUT_TICKS)][-1] is not None
-    assert all(square.update(pull, holder, free) is None for _ in range(2 * TAUT_TICKS))
 
 
 def _apart(planner: GraspPlanner, q: np.ndarray) -> float:
