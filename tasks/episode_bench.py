@@ -27,6 +27,7 @@ from unfold_towel.tasks.grasp_tally import (
     GraspTally,
     GraspTruth,
     describe_grasps,
+    plural,
     summarise_grasps,
 )
 from unfold_towel.tasks.states import State
@@ -177,7 +178,7 @@ def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) 
             print(
                 f"[{len(episodes)}/{len(work)}] seed {episode.seed} {episode.strategy}: "
                 f"{episode.result}, {'unfolded' if episode.unfolded else 'not unfolded'}, "
-                f"{episode.regrasps} regrasps, {describe_grasps(episode.grasps)}, "
+                f"{plural(episode.regrasps, 'regrasp')}, {describe_grasps(episode.grasps)}, "
                 f"{episode.episode_s:.1f} s simulated, "
                 f"{episode.wall_s:.0f} s wall",
                 file=sys.stderr,

@@ -128,9 +128,14 @@ def describe_grasps(grasps: tuple[GraspTruth, ...]) -> str:
     shows where its grasps went."""
     counts = _counts(list(grasps))
     return (
-        f"{counts['made']} grasps ({counts['handovers']} handovers, "
+        f"{plural(counts['made'], 'grasp')} ({plural(counts['handovers'], 'handover')}, "
         f"{counts['at_a_neighbouring_corner']} at a corner, "
         f"{counts['corner_with_another_sheet']} of them with another sheet, "
         f"{counts['opened_corner_alone'] + counts['opened_corner_with_another_sheet']} opened, "
         f"{counts['opened_turned_down']} of all opened turned down by the check)"
     )
+
+
+def plural(count: int, noun: str) -> str:
+    """A count with its noun, for progress lines that a person reads."""
+    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"

@@ -8,7 +8,7 @@ import pytest
 from unfold_towel.configs.cell import CellConfig, SimConfig, TaskConfig
 from unfold_towel.perception.corners import GROUPS
 from unfold_towel.tasks.episode_bench import Episode, run_episode_bench, summarise
-from unfold_towel.tasks.grasp_tally import GraspTruth, summarise_grasps
+from unfold_towel.tasks.grasp_tally import GraspTruth, describe_grasps, summarise_grasps
 
 
 def test_bench_runs_both_strategies_on_the_same_seeds(
@@ -101,17 +101,15 @@ def test_a_false_done_a_few_centimetres_from_a_corner_counts_as_a_near_miss() ->
 
 
 def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_caught() -> None:
-    tally = summarise_grasps(
-        [
-            GraspTruth(False, 1, "lowest_point", checked="handover"),
-            GraspTruth(True, 2, "square_over_cloth", checked="spread", opened=False),
-            GraspTruth(
-                True, 1, "square_over_background", checked="spread", opened=True, believed=True
-            ),
-            GraspTruth(False, 1, "not_square", checked="taut"),
-            GraspTruth(False, 1, "mapped", checked="spread", opened=True, believed=False),
-        ]
-    )
+    grasps = [
+        GraspTruth(False, 1, "lowest_point", checked="handover"),
+        GraspTruth(True, 2, "square_over_cloth", checked="spread", opened=False),
+        GraspTruth(True, 1, "square_over_background", checked="spread", opened=True, believed=True),
+        GraspTruth(False, 1, "not_square", checked="taut"),
+        GraspTruth(False, 1, "mapped", checked="spread", opened=True, believed=False),
+    ]
+    tally = summarise_grasps(grasps)
+    assert describe_grasps(tuple(grasps)).startswith("5 grasps (1 handover, 2 at a corner")
     assert (tally["made"], tally["handovers"], tally["for_a_corner"]) == (5, 1, 4)
     assert tally["at_a_neighbouring_corner"] == 2
     assert (tally["corner_alone"], tally["corner_with_another_sheet"]) == (1, 1)
