@@ -30,6 +30,7 @@ from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, sim_cell
 from unfold_towel.robots.sim.truth import CORNER_NAMES
 from unfold_towel.tasks.episode_bench import planner_for
+from unfold_towel.tasks.grasp_tally import target_kind
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import StepRecord
 from unfold_towel.tasks.unfold import Strategy, UnfoldTask
@@ -63,6 +64,10 @@ class StepScore:
     best_rank: int | None
     lowest_m: float | None
     """The lowest point, when listed: distance on the towel to the nearest corner not held."""
+    kinds: tuple[str, ...] = ()
+    """Each candidate's kind (:func:`target_kind`), in the task's order, the lowest point
+    aside: which kinds lie at a corner is what an order of them should follow."""
+    distances_m: tuple[float, ...] = ()
 
 
 class _ScoredError(Exception):
@@ -80,6 +85,7 @@ class _Scorer(TaskObserver):
         holder = self.task.holder
         held = world.judge().corners_held[holder]
         distances: list[float] = []
+        kinds: list[str] = []
         lowest = None
         visible = False
         if held is not None:
@@ -98,6 +104,7 @@ class _Scorer(TaskObserver):
                     lowest = float(to_corners[free].min())
                 else:
                     distances.append(float(to_corners[neighbours].min()))
+                    kinds.append(target_kind(candidate))
         best = int(np.argmin(distances)) if distances else None
         self.scores.append(
             StepScore(
@@ -112,6 +119,8 @@ class _Scorer(TaskObserver):
                 best_m=None if best is None else round(distances[best], 3),
                 best_rank=best,
                 lowest_m=None if lowest is None else round(lowest, 3),
+                kinds=tuple(kinds),
+                distances_m=tuple(round(d, 3) for d in distances),
             )
         )
         if len(self.scores) >= self.steps:
@@ -155,7 +164,28 @@ def summarise(scores: list[StepScore]) -> dict[str, Any]:
         "lowest_points": len(lowest),
         "median_lowest_m": round(statistics.median(lowest), 3) if lowest else None,
         "lowest_far": sum(d > FAR_M for d in lowest),
+        "by_kind": by_kind(scored),
     }
+
+
+def by_kind(scores: list[StepScore]) -> dict[str, dict[str, Any]]:
+    """Per kind of candidate: how often it is listed and how often it lies within
+    NEIGHBOUR_WITHIN_M of a neighbouring corner, listed anywhere and listed first."""
+    out: dict[str, dict[str, Any]] = {}
+    for kind in sorted({k for s in scores for k in s.kinds}):
+        listed = [
+            d for s in scores for k, d in zip(s.kinds, s.distances_m, strict=True) if k == kind
+        ]
+        first = [s.distances_m[0] for s in scores if s.kinds and s.kinds[0] == kind]
+        out[kind] = {
+            "listed": len(listed),
+            "listed_at_corner_rate": _rate(
+                sum(d <= NEIGHBOUR_WITHIN_M for d in listed), len(listed)
+            ),
+            "first": len(first),
+            "first_at_corner_rate": _rate(sum(d <= NEIGHBOUR_WITHIN_M for d in first), len(first)),
+        }
+    return out
 
 
 def _rate(count: int, total: int) -> float | None:

@@ -54,6 +54,14 @@ def test_candidates_at_the_corners_score_their_distance_on_the_towel(config: Cel
     assert second.first_m == second.best_m == HEIGHT
     assert second.lowest_m == 0.0  # the lowest point is taken for the nearest free corner
     assert second.candidates == 1
+    assert (first.kinds, first.distances_m) == (("mapped", "mapped"), (0.0, HEIGHT))
+    kinds = target_bench.summarise(scorer.scores)["by_kind"]
+    assert kinds["mapped"] == {
+        "listed": 3,
+        "listed_at_corner_rate": round(1 / 3, 3),
+        "first": 2,
+        "first_at_corner_rate": 0.5,
+    }
 
 
 def test_the_bench_scores_the_handed_corner_then_the_one_taken(config: CellConfig) -> None:
