@@ -79,6 +79,15 @@ still folded at the holder, from cloth pinched in with its corner or a flap tuck
 had 0.6 to 4.2 m hanging from it."""
 HANGS_FROM_M = 0.15
 """An inner edge whose top end lies this close to a gripper's TCP hangs from it."""
+ACROSS_FRACTION = 0.5
+"""An inner edge running across more than this fraction of the grippers' distance is the
+border of a second layer, wherever it hangs from: a towel folded up on itself between
+the grippers, its lower part hanging behind or in front of the rest. A spread towel's
+ripples run down from the grippers: on development verify frames (scratch, seeds
+2629-2656), no inner edge of the 8 spreads ground truth had open and the outline passed
+ran across more than 34% of the grippers' distance (seed 2648, a fold from the holder;
+the other seven, 12%); the one towel folded in half that passed every other test (seed
+2654, a 0.52 m side hanging 0.27 m) showed a 0.52 m edge across 81% of it."""
 MIN_DIAGONAL_FRACTION = 0.75
 """Spread, the grippers' distance and the depth below them span at least this fraction
 of the length the towel hung from one corner (its diagonal, less what folds took)."""
@@ -139,6 +148,8 @@ class InnerEdges:
     total_m: float
     from_holder_m: float
     from_free_m: float
+    widest_across_m: float = 0.0
+    """The most any one of them runs across, along the line between the grippers."""
 
 
 @dataclass(frozen=True)
@@ -186,8 +197,10 @@ def inner_edges(
         return None
     a, b = holder_tcp[:3, 3], free_tcp[:3, 3]
     run = b - a
+    across = np.array([run[0], run[1], 0.0]) / max(float(np.hypot(run[0], run[1])), 1e-9)
     lengths: dict[int, float] = {}
     tops: dict[int, FloatArray] = {}
+    widest = 0.0
     for index, edge in enumerate(features.edges):
         if edge.silhouette:
             continue
@@ -197,6 +210,7 @@ def inner_edges(
             continue
         lengths[index] = float(np.linalg.norm(np.diff(points, axis=0), axis=1).sum())
         tops[index] = points[int(np.argmax(points[:, 2]))]
+        widest = max(widest, float(np.ptp(points @ across)))
     neighbours: dict[int, set[int]] = {index: set() for index in lengths}
     for junction in features.junctions:
         met = [index for index in junction.edges if index in lengths]
@@ -212,7 +226,7 @@ def inner_edges(
                 frontier.append(other)
         return sum(lengths[i] for i in reached)
 
-    return InnerEdges(sum(lengths.values()), hanging_from(a), hanging_from(b))
+    return InnerEdges(sum(lengths.values()), hanging_from(a), hanging_from(b), widest)
 
 
 def spread_poses(
@@ -395,7 +409,9 @@ def check_spread(
     and the depth below them are its two sides, so together they span that diagonal;
     a towel still folded or bunched up between the grippers spans less, however straight
     its top and even its bottom look. A fold pinched in with either corner hangs from its
-    gripper in front of the towel, and perception sees its borders (:data:`FOLD_M`).
+    gripper in front of the towel, and perception sees its borders (:data:`FOLD_M`); a
+    towel folded up on itself shows the border of its second layer running across it
+    (:data:`ACROSS_FRACTION`).
     """
     a, b = holder_tcp[:3, 3], free_tcp[:3, 3]
     apart = float(np.linalg.norm(b - a))
@@ -461,7 +477,8 @@ def check_spread(
     # is wrong).
     inner = inner_edges(frame, holder_tcp, free_tcp) if outline else None
     folded = inner is None or max(inner.from_holder_m, inner.from_free_m) > FOLD_M
-    spread = outline and step <= BOTTOM_LEVEL_M and not folded
+    layered = inner is not None and inner.widest_across_m > ACROSS_FRACTION * apart
+    spread = outline and step <= BOTTOM_LEVEL_M and not folded and not layered
     reason = (
         f"grippers {apart:.2f} m apart, top edge straight over {fraction:.0%}, "
         f"{outside:.1%} of the cloth beyond the grippers, hanging {depth:.2f} m below "
@@ -475,7 +492,8 @@ def check_spread(
         reason += (
             f", {inner.total_m:.2f} m of edges inside its outline, "
             f"{inner.from_holder_m:.2f} m hanging from the holder and "
-            f"{inner.from_free_m:.2f} m from the other gripper"
+            f"{inner.from_free_m:.2f} m from the other gripper, the widest across "
+            f"{inner.widest_across_m:.2f} m"
         )
     return SpreadCheck(
         spread, reason, apart, fraction, outside, depth, uneven, step, inner, outline

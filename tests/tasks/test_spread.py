@@ -34,6 +34,7 @@ def _hanging_sheet(
     centre_y_m: float = 0.0,
     flap_at_y_m: float | None = None,
     bottom_step_m: float = 0.0,
+    front_layer_m: float | None = None,
 ) -> DepthFrame:
     """Depth, through the sensor model, of a flat sheet in the plane x = 0.55 m facing
     the camera, its top edge straight between y = centre +- width/2 at the grippers'
@@ -41,7 +42,9 @@ def _hanging_sheet(
     on. With ``flap_at_y_m``, a fold hangs in front of it from the top there, as cloth
     pinched in with the corner does: a triangle from that point, FLAP_M in front,
     widening inwards to FLAP_WIDTH_M 90% of the way down. With ``bottom_step_m``, the
-    bottom edge rises linearly by that much from the -y side to the +y side."""
+    bottom edge rises linearly by that much from the -y side to the +y side. With
+    ``front_layer_m``, a second layer FLAP_M in front hangs across the whole width from
+    the top to that depth, as a towel folded up on itself does."""
     camera = config.camera
     intrinsics = camera.camera_info.intrinsics
     camera_in_base = camera.pose_in_base.matrix
@@ -71,6 +74,13 @@ def _hanging_sheet(
         below = (TOP_Z_M - flap[..., 2]) / (0.9 * depth_m)
         on_flap = (across >= 0.0) & (across <= FLAP_WIDTH_M * below) & (below <= 1.0)
         sheet_t = np.where(on_flap, np.minimum(sheet_t, t_flap), sheet_t)
+    if front_layer_m is not None:
+        towards = np.sign(origin[0] - PLANE_X_M)
+        t_front = (PLANE_X_M + towards * FLAP_M - origin[0]) / rays_base[..., 0]
+        front = origin + t_front[..., None] * rays_base
+        on_front = (np.abs(front[..., 1] - centre_y_m) <= width_m / 2) & (front[..., 2] <= TOP_Z_M)
+        on_front &= front[..., 2] >= TOP_Z_M - front_layer_m
+        sheet_t = np.where(on_front, np.minimum(sheet_t, t_front), sheet_t)
     table = config.table
     t_stand = (table.x_range_m[1] - origin[0]) / rays_base[..., 0]
     stand = origin + t_stand[..., None] * rays_base
@@ -144,6 +154,24 @@ def test_a_fold_hanging_from_the_holder_is_seen_and_not_spread(config: CellConfi
     assert check.inner is not None
     assert check.inner.from_holder_m > FOLD_M, check.reason
     assert check.inner.from_free_m < 0.05, check.reason
+
+
+def test_a_towel_folded_up_on_itself_is_not_spread(config: CellConfig) -> None:
+    """Held by two points a side apart with its lower half folded up in front, a towel
+    passes every test of its outline, hanging half its side with a level bottom
+    (development seed 2654 ended DONE so). The front layer's border runs across it,
+    hanging from neither gripper; a spread towel's ripples run down from the grippers."""
+    frame = _hanging_sheet(config, 0.6, 0.3, front_layer_m=0.22)
+    check = check_spread(frame, _tcp(0.3), _tcp(-0.3), True, 0.5, config.table, hang_m=0.65)
+    assert check.spread_but_for_folds, check.reason
+    assert not check.spread
+    assert check.inner is not None
+    assert check.inner.widest_across_m > 0.5 * check.apart_m, check.reason
+    assert max(check.inner.from_holder_m, check.inner.from_free_m) <= FOLD_M, check.reason
+    plain = check_spread(
+        _hanging_sheet(config, 0.6, 0.3), _tcp(0.3), _tcp(-0.3), True, 0.5, config.table
+    )
+    assert plain.spread, plain.reason
 
 
 def test_only_a_fold_hanging_from_the_holder_alone_has_the_holder_let_go(
