@@ -29,7 +29,7 @@ from unfold_towel.configs.cell import ArmName, CellConfig
 from unfold_towel.errors import HardwareError, PerceptionError, SafetyError, TopologyError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, transform_points, view_axes
-from unfold_towel.perception.corners import GROUPS, CornerCandidate
+from unfold_towel.perception.corners import CornerCandidate
 from unfold_towel.perception.motion import moved_fraction, towel_mask
 from unfold_towel.perception.segmentation import BoolImage
 from unfold_towel.robots.interface import Cell, Motion, MotionStatus
@@ -86,15 +86,6 @@ hanging towel shows the same width every half revolution, so views a sixth of a
 revolution apart come within 30 degrees of any face."""
 SCAN_VIEWS = 3
 """Views of a new hang compared: with SCAN_TURN_RAD, half a revolution in all."""
-TIP_VIEWS = 6
-"""Views looked at, at most, for a tip over a layer: the scan stops at the first view
-whose likeliest corner is one (no view ranks above it), and when none of the compared
-views shows one it turns on through the other face (a face's mirror, half a revolution
-on, shows the towel's other side and other corners in view). Past SCAN_VIEWS only a tip
-counts: on 40 development hangs after a handover (`bench targets`, seeds 2700-2739),
-comparing all six views by width picked another square vertex over background in four
-frames that had one at a neighbouring corner, and lost as many frames as the tips it
-found gained."""
 
 EXIT_UNFOLDED, EXIT_NOT_UNFOLDED, EXIT_FAULT = 0, 1, 3
 
@@ -374,50 +365,37 @@ class UnfoldTask:
             self._settle_until = self.cell.clock.now() + STILL_INTERVAL_S
             # The first frame only starts looking; a towel seen moving is logged.
             return (State.CAPTURE, waiting) if waiting else None
-        reason = f"frame at t = {frame.stamp_s:.2f} s"
         if self._scan is not None:
             scanned = self._scan_view(frame)
-            if not isinstance(scanned, str):
+            if scanned is not None:
                 return scanned
-            reason = f"{scanned}; {reason}"
         self.steps.append(StepRecord(len(self.steps) + 1, self.phase, frame=frame))
-        return State.INFER, reason
+        return State.INFER, f"frame at t = {frame.stamp_s:.2f} s"
 
-    def _scan_view(self, frame: DepthFrame) -> tuple[State, str] | str:
+    def _scan_view(self, frame: DepthFrame) -> tuple[State, str] | None:
         """Score this still view of a new hang and turn the holder's wrist on to the next,
-        or back to the best seen (``ScanView.rank``); when this view is the best, to be
-        inferred at once, what was seen. Back to that very angle: a face's mirror, half a
-        revolution on, is as wide but shows other layers and corners."""
+        or back to the best seen (``ScanView.rank``); None when this view is the best, to
+        be inferred at once. Back to that very angle: a face's mirror, half a revolution
+        on, is as wide but shows other layers and corners."""
         assert self._scan is not None
         chain = self.model.arms[self.holder]
         q_holder = self._q_cell()[chain.q_indices]
         mask = self._reference[1] if self._reference is not None else None
         view = scan_view(frame, float(q_holder[-1]), *self._grasp_in_view(frame), mask)
         if not self._scan:
-            # The way the wrist turns farthest within its limits, all views if it can.
-            self._scan_sign = next(
-                (
-                    sign
-                    for turns in (TIP_VIEWS - 1, SCAN_VIEWS - 1)
-                    for sign in (1.0, -1.0)
-                    if self._wrist_at(q_holder, (view.wrist_rad + sign * turns * SCAN_TURN_RAD,))
-                ),
-                1.0,
-            )
+            last = view.wrist_rad + (SCAN_VIEWS - 1) * SCAN_TURN_RAD
+            self._scan_sign = 1.0 if self._wrist_at(q_holder, (last,)) else -1.0
         self._scan.append(view)
         seen = f"view {len(self._scan)}: {view.describe()}"
-        if view.corner_group == GROUPS[0]:
-            self._scan = None
-            return f"{seen}, a tip"
-        if len(self._scan) < TIP_VIEWS:
+        if len(self._scan) < SCAN_VIEWS:
             onward = self._wrist_at(q_holder, (view.wrist_rad + self._scan_sign * SCAN_TURN_RAD,))
             if onward:
                 self._turn_wrist(onward[0])
                 return State.TURN, f"{seen}; turning the wrist {np.degrees(SCAN_TURN_RAD):.0f} deg"
-        best = min(self._scan[:SCAN_VIEWS], key=ScanView.rank)
+        best = min(self._scan, key=ScanView.rank)
         self._scan = None
         if best is view:
-            return f"{seen}, the best view"
+            return None
         self._turn_wrist(self._wrist_at(q_holder, (best.wrist_rad,))[0])
         return State.TURN, f"{seen}; turning back to the best, {best.describe()}"
 

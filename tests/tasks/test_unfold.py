@@ -27,7 +27,6 @@ from unfold_towel.tasks.unfold import (
     EXIT_FAULT,
     SCAN_TURN_RAD,
     SCAN_VIEWS,
-    TIP_VIEWS,
     TRIED_WITHIN_M,
     UnfoldTask,
 )
@@ -325,32 +324,24 @@ def test_a_hang_the_cell_made_is_unfolded_from_the_view_with_the_likeliest_corne
     handed_pinched: tuple[Outcome, SimWorld, _PinchedAfterHandover, _ViewAreas],
 ) -> None:
     """Presented after the handover, the towel faces the camera however the lowest point
-    was grasped: the new holder's wrist turns through still views a sixth of a revolution
-    apart until one's likeliest corner is a tip over a layer, or through TIP_VIEWS of
-    them and back to the one of the first SCAN_VIEWS whose likeliest corner is the most
-    corner-like (the widest of those), at that very angle; the next step infers from
+    was grasped: the new holder's wrist turns through three still views a sixth of a
+    revolution apart, then back to the one whose likeliest corner is the most
+    corner-like (the widest of those), at that very angle, and the next step infers from
     there."""
     outcome, _, _, views = handed_pinched
     path = _path(outcome)
     presented = path.index(("present", "capture"))
-    counted = [t.reason for t in outcome.transitions[presented:] if "m^2 of towel" in t.reason]
     # Views before the handover: the first step's frame. Then the scan, then the next step's.
-    scan = views.views[1 : 1 + len(counted)]
+    scan = views.views[1 : 1 + SCAN_VIEWS]
     angles = np.array([wrist for _, wrist, _, _ in scan])
-    groups = [group for _, _, _, group in scan]
-    assert 1 <= len(counted) <= TIP_VIEWS, path
+    counted = [t.reason for t in outcome.transitions[presented:] if "m^2 of towel" in t.reason]
+    assert len(counted) == SCAN_VIEWS, path
     assert np.allclose(np.abs(np.diff(angles)), SCAN_TURN_RAD, atol=0.01), angles
-    assert GROUPS[0] not in groups[:-1], groups  # the scan stops at the first tip
-    if groups[-1] == GROUPS[0]:
-        best = angles[-1]
-    else:
-        assert len(counted) == TIP_VIEWS, counted
-        ranks = [
-            (len(GROUPS) if group is None else GROUPS.index(group), -area)
-            for _, _, area, group in scan[:SCAN_VIEWS]
-        ]
-        best = angles[ranks.index(min(ranks))]
-    inferred = next(v for v in views.views[len(counted) :] if v[0] is State.INFER)
+    ranks = [
+        (len(GROUPS) if group is None else GROUPS.index(group), -area) for _, _, area, group in scan
+    ]
+    best = angles[ranks.index(min(ranks))]
+    inferred = next(v for v in views.views[1 + SCAN_VIEWS - 1 :] if v[0] is State.INFER)
     assert abs(inferred[1] - best) < 0.01, (inferred, scan)
 
 
