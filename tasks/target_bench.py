@@ -158,8 +158,8 @@ def summarise(scores: list[StepScore]) -> dict[str, Any]:
         "scored": len(scored),
         "no_corner_held": sum(s.held is None for s in scores),
         "neighbour_visible_rate": _rate(sum(s.neighbour_visible for s in scored), len(scored)),
-        "first_at_corner_rate": _rate(sum(d <= NEIGHBOUR_WITHIN_M for d in firsts), len(scored)),
-        "any_at_corner_rate": _rate(sum(d <= NEIGHBOUR_WITHIN_M for d in bests), len(scored)),
+        "first_at_corner_rate": _at_corner_rate(firsts),
+        "any_at_corner_rate": _at_corner_rate(bests),
         "median_first_m": round(statistics.median(firsts), 3) if firsts else None,
         "lowest_points": len(lowest),
         "median_lowest_m": round(statistics.median(lowest), 3) if lowest else None,
@@ -179,13 +179,16 @@ def by_kind(scores: list[StepScore]) -> dict[str, dict[str, Any]]:
         first = [s.distances_m[0] for s in scores if s.kinds and s.kinds[0] == kind]
         out[kind] = {
             "listed": len(listed),
-            "listed_at_corner_rate": _rate(
-                sum(d <= NEIGHBOUR_WITHIN_M for d in listed), len(listed)
-            ),
+            "listed_at_corner_rate": _at_corner_rate(listed),
             "first": len(first),
-            "first_at_corner_rate": _rate(sum(d <= NEIGHBOUR_WITHIN_M for d in first), len(first)),
+            "first_at_corner_rate": _at_corner_rate(first),
         }
     return out
+
+
+def _at_corner_rate(distances: list[float]) -> float | None:
+    """How many of ``distances`` lie within NEIGHBOUR_WITHIN_M of a neighbouring corner."""
+    return _rate(sum(d <= NEIGHBOUR_WITHIN_M for d in distances), len(distances))
 
 
 def _rate(count: int, total: int) -> float | None:

@@ -65,22 +65,20 @@ def _hanging_sheet(
     rise = bottom_step_m * (hit[..., 1] - centre_y_m + width_m / 2) / width_m
     on_sheet &= hit[..., 2] >= TOP_Z_M - depth_m + rise
     sheet_t = np.where(on_sheet, t, np.inf)
+    # Cloth hanging in front of the sheet (a flap, a front layer) lies FLAP_M nearer.
+    towards = np.sign(origin[0] - PLANE_X_M)
+    t_flap = (PLANE_X_M + towards * FLAP_M - origin[0]) / rays_base[..., 0]
+    flap = origin + t_flap[..., None] * rays_base
     if flap_at_y_m is not None:
-        towards = np.sign(origin[0] - PLANE_X_M)
-        t_flap = (PLANE_X_M + towards * FLAP_M - origin[0]) / rays_base[..., 0]
-        flap = origin + t_flap[..., None] * rays_base
         inwards = np.sign(centre_y_m - flap_at_y_m)
         across = (flap[..., 1] - flap_at_y_m) * inwards
         below = (TOP_Z_M - flap[..., 2]) / (0.9 * depth_m)
         on_flap = (across >= 0.0) & (across <= FLAP_WIDTH_M * below) & (below <= 1.0)
         sheet_t = np.where(on_flap, np.minimum(sheet_t, t_flap), sheet_t)
     if front_layer_m is not None:
-        towards = np.sign(origin[0] - PLANE_X_M)
-        t_front = (PLANE_X_M + towards * FLAP_M - origin[0]) / rays_base[..., 0]
-        front = origin + t_front[..., None] * rays_base
-        on_front = (np.abs(front[..., 1] - centre_y_m) <= width_m / 2) & (front[..., 2] <= TOP_Z_M)
-        on_front &= front[..., 2] >= TOP_Z_M - front_layer_m
-        sheet_t = np.where(on_front, np.minimum(sheet_t, t_front), sheet_t)
+        on_front = (np.abs(flap[..., 1] - centre_y_m) <= width_m / 2) & (flap[..., 2] <= TOP_Z_M)
+        on_front &= flap[..., 2] >= TOP_Z_M - front_layer_m
+        sheet_t = np.where(on_front, np.minimum(sheet_t, t_flap), sheet_t)
     table = config.table
     t_stand = (table.x_range_m[1] - origin[0]) / rays_base[..., 0]
     stand = origin + t_stand[..., None] * rays_base
