@@ -24,6 +24,7 @@ from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import CellConfig
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, sim_cell
 from unfold_towel.tasks.grasp_tally import (
+    NEAR_MISS_M,
     GraspTally,
     GraspTruth,
     describe_grasps,
@@ -32,11 +33,6 @@ from unfold_towel.tasks.grasp_tally import (
 )
 from unfold_towel.tasks.states import State
 from unfold_towel.tasks.unfold import Strategy, UnfoldTask
-
-NEAR_MISS_M = 0.10
-"""A false DONE whose grippers both pinch cloth within this of a corner, one of them
-beyond NEIGHBOUR_WITHIN_M, is a near miss: spread, a towel held a few centimetres from
-its corner looks much like one held by it."""
 
 
 @dataclass(frozen=True)

@@ -16,11 +16,16 @@ from dataclasses import dataclass
 from typing import Any
 
 from unfold_towel.frame import DepthFrame
-from unfold_towel.robots.sim.backend import SimWorld, neighbouring
+from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, neighbouring
 from unfold_towel.tasks.observe import TaskObserver
-from unfold_towel.tasks.records import Candidate
+from unfold_towel.tasks.records import Candidate, StepRecord
 from unfold_towel.tasks.states import State, Transition
 from unfold_towel.tasks.unfold import UnfoldTask
+
+NEAR_MISS_M = 0.10
+"""Cloth pinched within this of a corner, beyond NEIGHBOUR_WITHIN_M, is a near miss:
+spread, a towel held a few centimetres from its corner looks much like one held by it,
+and a grasp there found the corner's region but not the corner."""
 
 
 @dataclass
@@ -39,6 +44,13 @@ class GraspTruth:
     a check that turns the spread down lets go in the same turn of the loop."""
     believed: bool | None = None
     """The spread check found the towel unfolded. None when no spread check followed."""
+    aimed_m: float | None = None
+    """On the unfolded towel, from the cloth nearest the target, when it was planned, to
+    the nearest corner next to the held one (None: the holder held no corner)."""
+    caught_m: float | None = None
+    """The same for the cloth the free gripper pinched: a grasp aimed within
+    NEIGHBOUR_WITHIN_M of the corner that caught cloth farther off missed in the reach,
+    not in the choice of target."""
 
 
 class GraspTally(TaskObserver):
@@ -46,6 +58,12 @@ class GraspTally(TaskObserver):
         self.world = world
         self.task: UnfoldTask | None = None
         self.grasps: list[GraspTruth] = []
+        self._aimed_m: float | None = None
+
+    def planned(self, step: StepRecord) -> None:
+        task = self.task
+        if task is not None and step.target is not None:
+            self._aimed_m = self.world.from_neighbours_m(task.holder, step.target.point_in_base)
 
     def transition(self, transition: Transition) -> None:
         task = self.task
@@ -61,6 +79,8 @@ class GraspTally(TaskObserver):
                     neighbouring(free, holder),
                     judgement.sheets_held[task.free],
                     target_kind(task.steps[-1].target),
+                    aimed_m=self._aimed_m,
+                    caught_m=self.world.from_neighbours_m(task.holder, None),
                 )
             )
         elif transition.source is State.CHECK and self.grasps and not self.grasps[-1].checked:
@@ -109,6 +129,7 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, int]:
     at_corner = [g for g in for_corner if g.at_corner]
     alone = [g for g in at_corner if g.sheets == 1]
     more = [g for g in at_corner if g.sheets > 1]
+    aimed = [g for g in for_corner if g.aimed_m is not None and g.aimed_m <= NEIGHBOUR_WITHIN_M]
     return {
         "made": len(grasps),
         "handovers": len(grasps) - len(for_corner),
@@ -120,6 +141,12 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, int]:
         "opened_corner_with_another_sheet": sum(bool(g.opened) for g in more),
         "opened_elsewhere": sum(bool(g.opened) for g in for_corner if not g.at_corner),
         "opened_turned_down": sum(bool(g.opened) and g.believed is False for g in for_corner),
+        "aimed_at_a_neighbouring_corner": len(aimed),
+        "aimed_there_caught_elsewhere": sum(not g.at_corner for g in aimed),
+        "near_misses": sum(
+            not g.at_corner and g.caught_m is not None and g.caught_m <= NEAR_MISS_M
+            for g in for_corner
+        ),
     }
 
 
@@ -132,10 +159,14 @@ def describe_grasps(grasps: tuple[GraspTruth, ...]) -> str:
         f"{counts['at_a_neighbouring_corner']} at a corner, "
         f"{counts['corner_with_another_sheet']} of them with another sheet, "
         f"{counts['opened_corner_alone'] + counts['opened_corner_with_another_sheet']} opened, "
-        f"{counts['opened_turned_down']} of all opened turned down by the check)"
+        f"{counts['opened_turned_down']} of all opened turned down by the check, "
+        f"{counts['aimed_at_a_neighbouring_corner']} aimed at a corner, "
+        f"{plural(counts['near_misses'], 'near miss')})"
     )
 
 
 def plural(count: int, noun: str) -> str:
     """A count with its noun, for progress lines that a person reads."""
-    return f"{count} {noun}" if count == 1 else f"{count} {noun}s"
+    if count == 1:
+        return f"{count} {noun}"
+    return f"{count} {noun}es" if noun.endswith("s") else f"{count} {noun}s"

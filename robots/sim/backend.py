@@ -322,10 +322,32 @@ class SimWorld:
         view = cell_view(self.cloth, self.config, held)
         return seen_corners(self.cloth, self.config, held, view.towel_ab)
 
+    def from_neighbours_m(self, holder: ArmName, point_in_base: np.ndarray | None) -> float | None:
+        """On the unfolded towel, how far from a corner next to the one ``holder``
+        pinches lies the cloth nearest ``point_in_base`` (or, for None, the cloth the
+        other gripper pinches); None when ``holder`` pinches no corner or the other
+        gripper nothing. Splits a grasp that missed its corner into one aimed wrong
+        and one that caught other cloth than it aimed at: for judging only."""
+        held = self.judge().corners_held[holder]
+        if held is None:
+            return None
+        if point_in_base is None:
+            (other,) = (arm for arm in self.config.arms if arm != holder)
+            vertices = self.cloth.pinched(other)
+        else:
+            gap = np.linalg.norm(self.cloth.vertices() - point_in_base, axis=1)
+            vertices = np.array([int(np.argmin(gap))])
+        if not len(vertices):
+            return None
+        k = CORNER_NAMES.index(held)
+        corners = _corners_ab(self.cloth.towel)[[k ^ 1, k ^ 2]]
+        ab = self.towel_ab[vertices]
+        return float(np.linalg.norm(ab[:, None, :] - corners[None], axis=2).min())
+
     def judge(self) -> Judgement:
         towel = self.cloth.towel
         size = np.array([towel.width_m, towel.height_m])
-        corners_ab = np.array([[0.0, 0.0], [size[0], 0.0], [0.0, size[1]], size])
+        corners_ab = _corners_ab(towel)
         held: dict[str, str | None] = {}
         nearest: dict[str, float | None] = {}
         sheets: dict[str, int] = {}
@@ -360,6 +382,12 @@ class SimWorld:
             vertices[:, 2].max() < 0.05
         )
         return Judgement(held, nearest, spread, spread and hangs_open, on_floor, sheets)
+
+
+def _corners_ab(towel: TowelSpec) -> np.ndarray:
+    """The towel's corners in its own coordinates, in CORNER_NAMES order."""
+    w, h = towel.width_m, towel.height_m
+    return np.array([[0.0, 0.0], [w, 0.0], [0.0, h], [w, h]])
 
 
 def neighbouring(a: str | None, b: str | None) -> bool:

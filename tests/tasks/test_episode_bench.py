@@ -46,6 +46,13 @@ def test_bench_runs_both_strategies_on_the_same_seeds(
     assert all(g["target"] in kinds for g in grasps), grasps
     assert sum(t["made"] for t in tally["by_target"].values()) == tally["made"]
     for row in result["per_seed"]:
+        # The first grasp is made from the handed corner: where it aimed and what it
+        # caught are measured from that corner's neighbours, the same way the corner
+        # is judged.
+        first = row["grasps"][0]
+        assert first["aimed_m"] is not None
+        assert first["caught_m"] is not None
+        assert first["at_corner"] == (first["caught_m"] <= 0.05)
         # An unfolded towel was opened by a grasp the tally saw.
         assert not row["unfolded"] or any(g["opened"] for g in row["grasps"])
     # A spread check both judged and gave its verdict; the task's own belief ends an
@@ -103,13 +110,23 @@ def test_a_false_done_a_few_centimetres_from_a_corner_counts_as_a_near_miss() ->
 def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_caught() -> None:
     grasps = [
         GraspTruth(False, 1, "lowest_point", checked="handover"),
-        GraspTruth(True, 2, "square_over_cloth", checked="spread", opened=False),
-        GraspTruth(True, 1, "square_over_background", checked="spread", opened=True, believed=True),
-        GraspTruth(False, 1, "not_square", checked="taut"),
-        GraspTruth(False, 1, "mapped", checked="spread", opened=True, believed=False),
+        GraspTruth(True, 2, "square_over_cloth", "spread", False, aimed_m=0.02, caught_m=0.0),
+        GraspTruth(
+            True, 1, "square_over_background", "spread", True, True, aimed_m=0.0, caught_m=0.03
+        ),
+        # Aimed at the corner, caught 8 cm off it: a near miss made in the reach.
+        GraspTruth(False, 1, "not_square", checked="taut", aimed_m=0.04, caught_m=0.08),
+        GraspTruth(False, 1, "mapped", "spread", True, False, aimed_m=0.3, caught_m=0.28),
     ]
     tally = summarise_grasps(grasps)
-    assert describe_grasps(tuple(grasps)).startswith("5 grasps (1 handover, 2 at a corner")
+    line = describe_grasps(tuple(grasps))
+    assert line.startswith("5 grasps (1 handover, 2 at a corner"), line
+    assert line.endswith("3 aimed at a corner, 1 near miss)"), line
+    assert (tally["aimed_at_a_neighbouring_corner"], tally["aimed_there_caught_elsewhere"]) == (
+        3,
+        1,
+    )
+    assert tally["near_misses"] == 1
     assert (tally["made"], tally["handovers"], tally["for_a_corner"]) == (5, 1, 4)
     assert tally["at_a_neighbouring_corner"] == 2
     assert (tally["corner_alone"], tally["corner_with_another_sheet"]) == (1, 1)

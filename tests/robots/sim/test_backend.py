@@ -76,6 +76,26 @@ def test_the_towel_hangs_from_gripper_a_and_a_capture_sees_it(
     assert judgement.corner_distance_m["right"] is None
 
 
+def test_truth_measures_a_grasp_s_aim_and_catch_from_the_corners_next_to_the_held_one(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """On the unfolded 0.4 x 0.3 m towel, from the corners next to the handed one (0, 0):
+    (0.4, 0) and (0, 0.3)."""
+    world, _ = small_world(config, planner)
+    vertices = world.cloth.vertices()
+
+    def at(a: float, b: float) -> int:
+        return int(np.argmin(np.linalg.norm(world.towel_ab - [a, b], axis=1)))
+
+    assert world.from_neighbours_m("left", vertices[at(0.4, 0.0)]) == pytest.approx(0.0)
+    assert world.from_neighbours_m("left", vertices[at(0.4, 0.3)]) == pytest.approx(0.3)
+    assert world.from_neighbours_m("left", vertices[at(0.2, 0.3)]) == pytest.approx(0.2)
+    assert world.from_neighbours_m("left", None) is None  # the right gripper holds nothing
+    assert world.from_neighbours_m("right", vertices[at(0.4, 0.0)]) is None  # nor a corner
+    world.cloth.attach("right", [at(0.3, 0.0), at(0.3, 0.05)])
+    assert world.from_neighbours_m("left", None) == pytest.approx(0.1)
+
+
 def test_the_wrist_sensor_feels_the_towel_s_weight_and_its_own_offset(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
