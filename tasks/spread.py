@@ -78,7 +78,16 @@ judged open had up to 0.36 m of them hanging from a gripper and 2.2 m in all; to
 still folded at the holder, from cloth pinched in with its corner or a flap tucked behind,
 had 0.6 to 4.2 m hanging from it."""
 HANGS_FROM_M = 0.15
-"""An inner edge whose top end lies this close to a gripper's TCP hangs from it."""
+"""An inner edge whose top end lies this close to a gripper's TCP, and at least
+FOLD_BORDER_M long, hangs from it."""
+FOLD_BORDER_M = 0.2
+"""A fold pinched in with a corner hangs from the fingers with its border running well
+down from them; a sagging towel's ripples near a gripper are short, and joined at
+junctions to more ripples below they add up to as much as a fold's borders. On
+development verify frames (scratch): folds at the holder (seed 2004, ground truth not
+open; 1033 of the benchmark) hung borders of 0.25-0.39 m from it, and a drawn flap one
+of 0.30 m; open spreads showed at most 0.12 m from either gripper, joined to 0.86 m
+(seed 2648) and 1.17 m (seed 2782) of ripples below, and both were turned down."""
 ACROSS_FRACTION = 0.5
 """An inner edge running across more than this fraction of the grippers' distance is the
 border of a second layer, wherever it hangs from: a towel folded up on itself between
@@ -183,8 +192,9 @@ def inner_edges(
     """The edges inside the outline of the towel hanging from both grippers, lower than
     TOP_WITHIN_M below them (at the top, the fingers hide the outline); None when
     perception finds no towel below either. An edge
-    hangs from a gripper when its top end lies within :data:`HANGS_FROM_M` of it, or when
-    it meets, at a junction, an inner edge that does: a fold's borders hang together."""
+    hangs from a gripper when it is a border long enough, its top end within
+    :data:`HANGS_FROM_M` of it, or when it meets, at a junction, an inner edge that
+    does: a fold's borders hang together."""
     features = None
     for tcp in (holder_tcp, free_tcp):
         pixel, point = tcp_in_camera(tcp, frame.camera_in_base, frame.intrinsics)
@@ -218,7 +228,11 @@ def inner_edges(
             neighbours[index].update(met)
 
     def hanging_from(tcp: FloatArray) -> float:
-        reached = {i for i, top in tops.items() if np.linalg.norm(top - tcp) <= HANGS_FROM_M}
+        reached = {
+            i
+            for i, top in tops.items()
+            if np.linalg.norm(top - tcp) <= HANGS_FROM_M and lengths[i] >= FOLD_BORDER_M
+        }
         frontier = list(reached)
         while frontier:
             for other in neighbours[frontier.pop()] - reached:

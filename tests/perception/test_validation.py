@@ -6,7 +6,6 @@ import dataclasses
 from collections.abc import Callable
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pytest
 from unfold_towel.configs.cell import CellConfig
@@ -18,6 +17,8 @@ from unfold_towel.perception.segmentation import segment_towel
 from unfold_towel.robots.sim.depth_camera import capture
 from unfold_towel.robots.sim.layered import layered_frame, static_view
 from unfold_towel.tasks.hold import grasp_from_cell
+
+from tests.conftest import saved_frame
 
 
 @pytest.fixture(scope="module")
@@ -105,15 +106,4 @@ def test_a_towel_seen_edge_on_is_found_whole(config: CellConfig) -> None:
 
 
 def _saved_frame(config: CellConfig, name: str) -> DepthFrame:
-    """A frame of the default camera saved as 16-bit millimetres under data/."""
-    png = Path(__file__).parent / "data" / name
-    millimetres = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
-    assert millimetres is not None, f"cannot read {png}"
-    camera = config.camera
-    return DepthFrame(
-        millimetres.astype(np.float32) / 1000.0,
-        camera.camera_info.intrinsics,
-        camera.pose_in_base.matrix,
-        camera.frame_id,
-        0.0,
-    )
+    return saved_frame(config, Path(__file__).parent / "data" / name)

@@ -3,6 +3,8 @@ where the spread goes."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 from unfold_towel.arms.errors import CollisionError
@@ -20,6 +22,8 @@ from unfold_towel.tasks.spread import (
     shortest_side,
     spread_distances,
 )
+
+from tests.conftest import saved_frame
 
 PLANE_X_M = 0.55
 TOP_Z_M = 1.4
@@ -152,6 +156,52 @@ def test_a_fold_hanging_from_the_holder_is_seen_and_not_spread(config: CellConfi
     assert check.inner is not None
     assert check.inner.from_holder_m > FOLD_M, check.reason
     assert check.inner.from_free_m < 0.05, check.reason
+
+
+@pytest.mark.parametrize(
+    ("name", "holder_xyz", "free_xyz", "shortest_m", "hang_m"),
+    [
+        # Development episode seed 2782, its first spread check: held by two neighbouring
+        # corners, 0.74 m apart, open (`unfold-towel --config configs/robot.yaml --seed 2782
+        # --report DIR` at 71a6a19: step_02/spread.png). The bottom corner below the free
+        # gripper curls: a 12 cm crease starts 10 cm from the fingers, joined to 1.05 m more.
+        (
+            "open_spread_free_ripples_depth_mm.png",
+            (0.55, 0.0, 1.4),
+            (0.572, 0.744, 1.404),
+            0.339,
+            0.757,
+        ),
+        # Development episode seed 2648's first spread check, open, 0.86 m of short
+        # ripples joined below the holder.
+        (
+            "open_spread_holder_ripples_depth_mm.png",
+            (0.55, -0.1, 1.4),
+            (0.532, 0.326, 1.4),
+            0.229,
+            0.513,
+        ),
+    ],
+)
+def test_ripples_joined_below_a_gripper_are_no_fold(
+    config: CellConfig,
+    name: str,
+    holder_xyz: tuple[float, float, float],
+    free_xyz: tuple[float, float, float],
+    shortest_m: float,
+    hang_m: float,
+) -> None:
+    """Simulated frames of towels spread open by two neighbouring corners, each sheet
+    alone in its gripper: perception finds many short edges inside the outline, joined at
+    junctions, the top one near a gripper. Each is under FOLD_BORDER_M, so none is a
+    fold's border; counted as one, they turned both spreads down."""
+    frame = saved_frame(config, Path(__file__).parent / "data" / name)
+    holder, free = np.eye(4), np.eye(4)
+    holder[:3, 3], free[:3, 3] = holder_xyz, free_xyz
+    check = check_spread(frame, holder, free, True, shortest_m, config.table, hang_m)
+    assert check.spread, check.reason
+    assert check.inner is not None
+    assert check.inner.total_m > FOLD_M, check.reason
 
 
 def test_a_towel_folded_up_on_itself_is_not_spread(config: CellConfig) -> None:
