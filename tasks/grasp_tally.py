@@ -63,7 +63,9 @@ class GraspTally(TaskObserver):
     def planned(self, step: StepRecord) -> None:
         task = self.task
         if task is not None and step.target is not None:
-            self._aimed_m = self.world.from_neighbours_m(task.holder, step.target.point_in_base)
+            held = self.world.judge().corners_held[task.holder]
+            aimed = self.world.nearest_vertex(step.target.point_in_base)
+            self._aimed_m = self.world.from_neighbours_m(held, [aimed])
 
     def transition(self, transition: Transition) -> None:
         task = self.task
@@ -80,7 +82,9 @@ class GraspTally(TaskObserver):
                     judgement.sheets_held[task.free],
                     target_kind(task.steps[-1].target),
                     aimed_m=self._aimed_m,
-                    caught_m=self.world.from_neighbours_m(task.holder, None),
+                    caught_m=self.world.from_neighbours_m(
+                        holder, self.world.cloth.pinched(task.free)
+                    ),
                 )
             )
         elif transition.source is State.CHECK and self.grasps and not self.grasps[-1].checked:

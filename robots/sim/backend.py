@@ -18,6 +18,7 @@ from collections import Counter
 from dataclasses import dataclass
 
 import numpy as np
+import numpy.typing as npt
 from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName, CellConfig, FaultConfig, FaultKind
@@ -322,26 +323,21 @@ class SimWorld:
         view = cell_view(self.cloth, self.config, held)
         return seen_corners(self.cloth, self.config, held, view.towel_ab)
 
-    def from_neighbours_m(self, holder: ArmName, point_in_base: np.ndarray | None) -> float | None:
-        """On the unfolded towel, how far from a corner next to the one ``holder``
-        pinches lies the cloth nearest ``point_in_base`` (or, for None, the cloth the
-        other gripper pinches); None when ``holder`` pinches no corner or the other
-        gripper nothing. Splits a grasp that missed its corner into one aimed wrong
-        and one that caught other cloth than it aimed at: for judging only."""
-        held = self.judge().corners_held[holder]
-        if held is None:
-            return None
-        if point_in_base is None:
-            (other,) = (arm for arm in self.config.arms if arm != holder)
-            vertices = self.cloth.pinched(other)
-        else:
-            gap = np.linalg.norm(self.cloth.vertices() - point_in_base, axis=1)
-            vertices = np.array([int(np.argmin(gap))])
-        if not len(vertices):
+    def nearest_vertex(self, point_in_base: np.ndarray) -> int:
+        """The cloth vertex nearest ``point_in_base``: for judging only."""
+        return int(np.argmin(np.linalg.norm(self.cloth.vertices() - point_in_base, axis=1)))
+
+    def from_neighbours_m(self, held: str | None, vertices: npt.ArrayLike) -> float | None:
+        """On the unfolded towel, how near ``vertices`` come to a corner next to ``held``
+        (CORNER_NAMES); None when no corner is held or no vertex given. Splits a grasp
+        that missed its corner into one aimed wrong and one that caught other cloth than
+        it aimed at: for judging only."""
+        index = np.asarray(vertices, dtype=np.int64).reshape(-1)
+        if held is None or not len(index):
             return None
         k = CORNER_NAMES.index(held)
         corners = _corners_ab(self.cloth.towel)[[k ^ 1, k ^ 2]]
-        ab = self.towel_ab[vertices]
+        ab = self.towel_ab[index]
         return float(np.linalg.norm(ab[:, None, :] - corners[None], axis=2).min())
 
     def judge(self) -> Judgement:

@@ -87,13 +87,18 @@ def test_truth_measures_a_grasp_s_aim_and_catch_from_the_corners_next_to_the_hel
     def at(a: float, b: float) -> int:
         return int(np.argmin(np.linalg.norm(world.towel_ab - [a, b], axis=1)))
 
-    assert world.from_neighbours_m("left", vertices[at(0.4, 0.0)]) == pytest.approx(0.0)
-    assert world.from_neighbours_m("left", vertices[at(0.4, 0.3)]) == pytest.approx(0.3)
-    assert world.from_neighbours_m("left", vertices[at(0.2, 0.3)]) == pytest.approx(0.2)
-    assert world.from_neighbours_m("left", None) is None  # the right gripper holds nothing
-    assert world.from_neighbours_m("right", vertices[at(0.4, 0.0)]) is None  # nor a corner
+    def aimed(a: float, b: float) -> float | None:
+        held = world.judge().corners_held["left"]
+        return world.from_neighbours_m(held, [world.nearest_vertex(vertices[at(a, b)])])
+
+    assert aimed(0.4, 0.0) == pytest.approx(0.0)
+    assert aimed(0.4, 0.3) == pytest.approx(0.3)
+    assert aimed(0.2, 0.3) == pytest.approx(0.2)
+    assert world.from_neighbours_m("held", world.cloth.pinched("right")) is None  # nothing
+    assert world.judge().corners_held["right"] is None  # and no corner to measure from
+    assert world.from_neighbours_m(None, [at(0.4, 0.0)]) is None
     world.cloth.attach("right", [at(0.3, 0.0), at(0.3, 0.05)])
-    assert world.from_neighbours_m("left", None) == pytest.approx(0.1)
+    assert world.from_neighbours_m("held", world.cloth.pinched("right")) == pytest.approx(0.1)
 
 
 def test_the_wrist_sensor_feels_the_towel_s_weight_and_its_own_offset(
