@@ -340,6 +340,31 @@ def plan_stretch(
     raise PlanningError(errors[-1])
 
 
+EASE_FRACTION = 0.95
+"""A spread the check turns down is looked at again with the free gripper drawn back to
+this fraction of its distance from the holder, up to EASES times. The stretch stops past
+the side estimate, which lies between the towel's two sides, or at the pull limit, which
+stretchy cloth reaches late: held along its short side, a towel ends drawn past that
+side and twisted, its bottom in a slant, and a little slack lets it untwist. On
+development spreads of a neighbouring corner (scratch, seeds 2830-2859, stretched
+towards the hang's side estimate as the task does, then eased in 5% steps), the two
+open towels turned down, drawn 1.06 and 1.24 times their side apart, passed after
+one step; an open towel that had passed at 1.05 was turned down after two (its
+top sagged), which is why the ease waits for the check to fail; no towel ground truth had
+not open passed after an ease."""
+EASES = 2
+"""Looks again per spread: each ease spends a frame, a regrasp far more."""
+
+
+def plan_ease(
+    planner: GraspPlanner, free: ArmName, q: JointConfiguration, distance_m: float
+) -> ArmTrajectory:
+    """The free gripper back along the line to the holder, to ``distance_m`` from it,
+    slowly (the cloth eases rather than swings), keeping its orientation."""
+    target = _spread_targets(planner, free, q)(distance_m)[0]
+    return planner.plan_to_pose(free, target, q, "ease", STRETCH_SPEED_SCALE)
+
+
 HOLDER_STRETCH_M = (0.3, 0.25, 0.2, 0.15, 0.1, 0.05)
 """How far the holder may draw away from the free gripper, farthest first, when the free
 arm's stretch ends at its reach with the cloth still slack: a towel's long side may be

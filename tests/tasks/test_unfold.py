@@ -7,6 +7,7 @@ from typing import Literal
 
 import numpy as np
 import pytest
+import unfold_towel.tasks.spread as spread_module
 import unfold_towel.tasks.unfold as unfold_module
 from unfold_towel.arms.errors import PlanningError
 from unfold_towel.arms.grasp_plan import GraspPlanner
@@ -22,6 +23,7 @@ from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.infer import perceive
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
+from unfold_towel.tasks.spread import EASES, TautWatch
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.tasks.unfold import (
     EXIT_FAULT,
@@ -190,6 +192,43 @@ def test_a_spread_the_free_arm_cannot_stretch_on_from_is_stretched_by_the_holder
     assert outcome.state is State.DONE, path
 
 
+class _NeverTaut(TautWatch):
+    """A stretch watch blind to the pull, as on cloth that stretches before it pulls."""
+
+    def update(self, *_: object) -> None:
+        return None
+
+
+def test_a_spread_turned_down_overstretched_is_eased_and_passes(
+    config: CellConfig, planner: GraspPlanner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Seed 3's spread of a neighbouring corner (the first test's), with the stretch
+    blind to the pull and let run to 1.5 times the side estimated from the hang, as
+    cloth that stretches runs it on: 0.42 m apart, 1.2 times its side, the towel hangs
+    twisted and is turned down, though ground truth has it open; drawn back a little
+    (twice, here), looked at again, it passes."""
+    monkeypatch.setattr(unfold_module, "TautWatch", _NeverTaut)
+    monkeypatch.setattr(spread_module, "STRETCH_FRACTIONS", (1.5,))
+    monkeypatch.setattr(unfold_module, "plan_holder_stretch", _refused)
+    judge, apart = _JudgeAtVerify(), _ApartAtTransitions(planner)
+    outcome = _clean_corner_spread(config, planner, [judge, apart])
+    path = _path(outcome)
+    eased = [k for k, t in enumerate(outcome.transitions) if t.target is State.EASE]
+    assert eased, path
+    first = eased[0]
+    assert outcome.transitions[first].reason.startswith("not spread: "), path
+    back = next(k for k in range(first, len(path)) if path[k] == ("ease", "verify"))
+    assert apart.apart[back] < apart.apart[first] - 0.01  # drawn back towards the holder
+    assert len(eased) <= EASES
+    assert judge.verdicts[-1].unfolded
+    assert path[-1] == ("verify", "done")
+    assert outcome.state is State.DONE
+
+
+def _refused(*_: object) -> None:
+    raise PlanningError("refused for the test")
+
+
 class _JudgeOnEntering(_WorldWatcher):
     """Ground truth whenever the task enters ``state``: INFER for every step's frame (the
     one the task infers from, not the frames that only tell whether the towel still
@@ -240,7 +279,8 @@ def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_po
     assert "a tip" in first.reason, first.reason
     assert judge.verdicts[0].corners_held["left"] == "held"
     assert judge.verdicts[0].corners_held["right"] in ("neighbour_a", "neighbour_b")
-    verdict = path[path.index(("stretch", "verify")) + 1]
+    after = path[path.index(("stretch", "verify")) + 1 :]
+    verdict = next(t for t in after if t[0] == "verify" and t[1] != "ease")  # eased, again
     assert verdict in (("verify", "done"), ("verify", "handover")), verdict
 
 
