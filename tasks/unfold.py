@@ -43,6 +43,7 @@ from unfold_towel.tasks.scan import ScanView, scan_view
 from unfold_towel.tasks.spread import (
     EASE_FRACTION,
     EASES,
+    PULL_LIMIT_N,
     STRETCH_FRACTIONS,
     TautWatch,
     check_spread,
@@ -164,6 +165,8 @@ class UnfoldTask:
         """The side length the spread and its stretch are planned from."""
         self._eases = 0
         """How often the present spread was eased after the check turned it down."""
+        self._pulled_hard = False
+        """The present spread's stretch stopped at the pull limit."""
         self._holder_hold_q: FloatArray | None = None
         """The holder's joints before it drew away in a stretch: where it takes the towel
         back to when the spread fails."""
@@ -835,6 +838,7 @@ class UnfoldTask:
         self._execute(self.free, trajectory, state.value)
         self._settle_until = -1.0
         self._eases = 0
+        self._pulled_hard = False
         what = "believed corner; spreading" if state is State.SPREAD else "drawing taut"
         return state, f"{what} to {distance:.2f} m"
 
@@ -956,6 +960,7 @@ class UnfoldTask:
             self._motion.cancel()
             self._settle_until = self.cell.clock.now() + self.task.settle_s
             apart, along, down = pull
+            self._pulled_hard = along >= PULL_LIMIT_N
             return State.VERIFY, (
                 f"taut {apart:.2f} m apart: the cloth pulls {along:.1f} N towards the holder, "
                 f"{down:.1f} N down"
@@ -1044,10 +1049,11 @@ class UnfoldTask:
         return State.RELEASE, f"{step.outcome}; release and regrasp"
 
     def _start_ease(self, q: FloatArray) -> str | None:
-        """Draw the free gripper back by EASE_FRACTION, up to EASES times per spread, no
-        nearer the holder than the shortest side the hang allows; what it does, or None
-        when it has eased enough or cannot."""
-        if self._eases >= EASES:
+        """After a stretch stopped at the pull limit, draw the free gripper back by
+        EASE_FRACTION, up to EASES times per spread, no nearer the holder than the
+        shortest side the hang allows; what it does, or None when the cloth was not
+        pulled that hard, was eased enough, or cannot be."""
+        if not self._pulled_hard or self._eases >= EASES:
             return None
         self._eases += 1
         apart = self._apart(q)
