@@ -91,7 +91,7 @@ class GraspTally(TaskObserver):
             self.grasps[-1].checked = transition.target.value
         elif (
             transition.source is State.VERIFY
-            and transition.target not in (State.VERIFY, State.EASE)
+            and transition.target is not State.VERIFY
             and self.grasps
             and self.grasps[-1].believed is None
         ):
@@ -101,8 +101,7 @@ class GraspTally(TaskObserver):
         task = self.task
         if task is None or task.state is not State.VERIFY or not self.grasps:
             return
-        if self.grasps[-1].believed is None:
-            # After an ease, what the last check judged is what counts.
+        if self.grasps[-1].opened is None:
             self.grasps[-1].opened = self.world.judge().unfolded
 
 

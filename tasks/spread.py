@@ -340,34 +340,6 @@ def plan_stretch(
     raise PlanningError(errors[-1])
 
 
-EASE_FRACTION = 0.95
-"""A spread the check turns down after a stretch that stopped at the pull limit is
-looked at again with the free gripper drawn back to this fraction of its distance
-from the holder, up to EASES times. The stretch stops past the side estimate, which
-lies between the towel's two sides, or at the pull limit, which stretchy cloth
-reaches late: held along its short side, a towel ends drawn past that side and
-twisted, its bottom in a slant, and a little slack lets it untwist. On development
-spreads of a neighbouring corner (scratch, seeds 2830-2859, stretched towards the
-hang's side estimate as the task does, then eased in 5% steps, each checked and
-judged), 7 of 27 stretches stopped at the limit: the two towels open and turned
-down, drawn 1.06 and 1.24 times their side apart, passed after one step; the five
-not open stayed turned down. Stretches that stopped short of the limit are not
-eased: wrong holds stop there (2-10 N on development traces), and an ease only
-changes how the towel falls when let go; and an open towel that passed at 1.05 times
-its side failed after two steps (its top sagged), so the ease waits for a failure."""
-EASES = 2
-"""Looks again per spread: each ease spends a frame, a regrasp far more."""
-
-
-def plan_ease(
-    planner: GraspPlanner, free: ArmName, q: JointConfiguration, distance_m: float
-) -> ArmTrajectory:
-    """The free gripper back along the line to the holder, to ``distance_m`` from it,
-    slowly (the cloth eases rather than swings), keeping its orientation."""
-    target = _spread_targets(planner, free, q)(distance_m)[0]
-    return planner.plan_to_pose(free, target, q, "ease", STRETCH_SPEED_SCALE)
-
-
 HOLDER_STRETCH_M = (0.3, 0.25, 0.2, 0.15, 0.1, 0.05)
 """How far the holder may draw away from the free gripper, farthest first, when the free
 arm's stretch ends at its reach with the cloth still slack: a towel's long side may be

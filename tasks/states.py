@@ -1,8 +1,7 @@
 """The unfolding task's states and the only transitions allowed between them.
 
 One unfolding step is CAPTURE, INFER, PLAN, REACH, CLOSE, RETREAT, CHECK. A
-grasp believed to be the neighbouring corner then goes SPREAD, STRETCH, VERIFY,
-and, turned down there, EASE (drawn back a little) and VERIFY again, up to twice. A grasp
+grasp believed to be the neighbouring corner then goes SPREAD, VERIFY. A grasp
 on a side short of the corner goes TAUT (that side drawn taut between the
 grippers, so the rest of it hangs free) and VIEW (a frame of it), then
 RELEASE, RETURN and back to CAPTURE as a regrasp. A grasp of the lowest point
@@ -43,7 +42,6 @@ class State(Enum):
     PRESENT = "present"
     SPREAD = "spread"
     STRETCH = "stretch"
-    EASE = "ease"
     VERIFY = "verify"
     RELEASE = "release"
     RETURN = "return"
@@ -79,17 +77,8 @@ TRANSITIONS: dict[State, frozenset[State]] = {
     State.SPREAD: frozenset({State.STRETCH, State.VERIFY, State.RELEASE, State.ABORTED}),
     State.STRETCH: frozenset({State.VERIFY, State.STRETCH, State.ABORTED}),
     State.VERIFY: frozenset(
-        {
-            State.DONE,
-            State.EASE,
-            State.RELEASE,
-            State.HANDOVER,
-            State.VERIFY,
-            State.PLANNED,
-            State.ABORTED,
-        }
+        {State.DONE, State.RELEASE, State.HANDOVER, State.VERIFY, State.PLANNED, State.ABORTED}
     ),
-    State.EASE: frozenset({State.VERIFY, State.ABORTED}),
     State.RELEASE: frozenset({State.RETURN, State.ABORTED}),
     State.RETURN: frozenset(
         {State.CAPTURE, State.PLAN, State.PRESENT, State.TURN, State.NOT_UNFOLDED, State.ABORTED}

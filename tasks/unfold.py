@@ -41,14 +41,10 @@ from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
 from unfold_towel.tasks.scan import ScanView, scan_view
 from unfold_towel.tasks.spread import (
-    EASE_FRACTION,
-    EASES,
-    PULL_LIMIT_N,
     STRETCH_FRACTIONS,
     TautWatch,
     check_spread,
     fold_only_at_holder,
-    plan_ease,
     plan_holder_stretch,
     plan_spread,
     plan_stretch,
@@ -75,8 +71,6 @@ TRIED_WITHIN_M = 0.05
 """A candidate this close to a point already grasped and let go, relative to the holder,
 is that point again: released, the towel falls back into much the same hang."""
 COMPUTE_TIMEOUT_S = 60.0
-EASE_MIN_M = 0.01
-"""An ease shorter than this changes too little of the hang to look again."""
 STILL_INTERVAL_S = 0.5
 """Between the two frames that tell whether the towel still moves."""
 STILL_FRACTION = 0.05
@@ -163,10 +157,6 @@ class UnfoldTask:
         self._watch = TautWatch(self._tare, 0.0)
         self._side_m = 0.0
         """The side length the spread and its stretch are planned from."""
-        self._eases = 0
-        """How often the present spread was eased after the check turned it down."""
-        self._pulled_hard = False
-        """The present spread's stretch stopped at the pull limit."""
         self._holder_hold_q: FloatArray | None = None
         """The holder's joints before it drew away in a stretch: where it takes the towel
         back to when the spread fails."""
@@ -207,7 +197,6 @@ class UnfoldTask:
             State.PRESENT: self._present,
             State.SPREAD: self._spread,
             State.STRETCH: self._stretch,
-            State.EASE: self._ease,
             State.VERIFY: self._verify,
             State.RELEASE: self._release,
             State.RETURN: self._return,
@@ -274,7 +263,6 @@ class UnfoldTask:
             State.RETREAT,
             State.SPREAD,
             State.STRETCH,
-            State.EASE,
             State.TAUT,
             State.RETURN,
             State.PRESENT,
@@ -837,8 +825,6 @@ class UnfoldTask:
             return State.RELEASE, f"cannot {state.value}: {error}; release and regrasp"
         self._execute(self.free, trajectory, state.value)
         self._settle_until = -1.0
-        self._eases = 0
-        self._pulled_hard = False
         what = "believed corner; spreading" if state is State.SPREAD else "drawing taut"
         return state, f"{what} to {distance:.2f} m"
 
@@ -960,7 +946,6 @@ class UnfoldTask:
             self._motion.cancel()
             self._settle_until = self.cell.clock.now() + self.task.settle_s
             apart, along, down = pull
-            self._pulled_hard = along >= PULL_LIMIT_N
             return State.VERIFY, (
                 f"taut {apart:.2f} m apart: the cloth pulls {along:.1f} N towards the holder, "
                 f"{down:.1f} N down"
@@ -1027,10 +1012,6 @@ class UnfoldTask:
             step.outcome = "unfolded"
             return State.DONE, f"hangs from two neighbouring corners: {check.reason}"
         step.outcome = f"not spread: {check.reason}"
-        if not fold_only_at_holder(check):
-            eased = self._start_ease(q)
-            if eased is not None:
-                return State.EASE, f"{step.outcome}; {eased}"
         if self.strategy is Strategy.LOWEST_POINT:
             self._grip(self.holder, close=False)
             return State.HANDOVER, f"{step.outcome}; {self.holder} lets go, {self.free} holds"
@@ -1047,33 +1028,6 @@ class UnfoldTask:
         self._after_return = State.CAPTURE
         self._start_release()
         return State.RELEASE, f"{step.outcome}; release and regrasp"
-
-    def _start_ease(self, q: FloatArray) -> str | None:
-        """After a stretch stopped at the pull limit, draw the free gripper back by
-        EASE_FRACTION, up to EASES times per spread, no nearer the holder than the
-        shortest side the hang allows; what it does, or None when the cloth was not
-        pulled that hard, was eased enough, or cannot be."""
-        if not self._pulled_hard or self._eases >= EASES:
-            return None
-        self._eases += 1
-        apart = self._apart(q)
-        shortest = shortest_side(self._hang_m) if self._hang_m is not None else 0.0
-        distance = max(EASE_FRACTION * apart, shortest)
-        if distance >= apart - EASE_MIN_M:
-            return None
-        try:
-            trajectory = plan_ease(self.planner, self.free, q, distance)
-        except PlanningError:
-            return None
-        self._execute(self.free, trajectory, "ease")
-        return f"easing to {distance:.2f} m apart and looking again"
-
-    def _ease(self) -> tuple[State, str] | None:
-        assert self._motion is not None
-        result = self._wait(State.VERIFY, "ease")
-        if result is not None and result[0] is State.VERIFY:
-            self._settle_until = self.cell.clock.now() + self.task.settle_s
-        return result
 
     def _untried_first(self, candidates: list[Candidate]) -> list[Candidate]:
         """Points grasped before, that the towel fell back to, after the others: kept,

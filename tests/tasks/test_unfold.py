@@ -22,7 +22,6 @@ from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.infer import perceive
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, Outcome, StepRecord
-from unfold_towel.tasks.spread import EASES, PULL_LIMIT_N, TautWatch
 from unfold_towel.tasks.states import TERMINAL, TRANSITIONS, State, Transition
 from unfold_towel.tasks.unfold import (
     EXIT_FAULT,
@@ -191,64 +190,6 @@ def test_a_spread_the_free_arm_cannot_stretch_on_from_is_stretched_by_the_holder
     assert outcome.state is State.DONE, path
 
 
-class _HardPullPast(TautWatch):
-    """A wrist reading of the pull limit once the grippers are ``apart_m`` apart, as
-    from cloth that stretches before it pulls hard."""
-
-    apart_m = 0.40
-
-    def update(
-        self, force_n: np.ndarray, holder_tcp: np.ndarray, free_tcp: np.ndarray
-    ) -> tuple[float, float, float] | None:
-        apart = float(np.linalg.norm(free_tcp[:3, 3] - holder_tcp[:3, 3]))
-        return (apart, PULL_LIMIT_N, 0.0) if apart >= self.apart_m else None
-
-
-def test_a_spread_turned_down_after_a_hard_pull_is_eased_and_passes(
-    config: CellConfig, planner: GraspPlanner, monkeypatch: pytest.MonkeyPatch
-) -> None:
-    """Seed 3's spread of a neighbouring corner (the first test's), its stretch headed
-    for 1.5 times the side estimated from the hang (0.42 m) and stopped at the pull
-    limit 0.40 m apart, 1.15 times the towel's side, as on cloth that stretches: the
-    towel hangs twisted and is turned down, though ground truth has it open; drawn back
-    a little and looked at again, it passes. Stopped there on a slack pull instead, it
-    is not eased, and with no regrasp to spare ends not unfolded. (Stopped at 0.42 m,
-    it was eased twice and then turned down for ripples hanging from the free gripper,
-    the fold test's to tell from a fold.)"""
-    monkeypatch.setattr(unfold_module, "TautWatch", _HardPullPast)
-    monkeypatch.setattr(unfold_module, "plan_holder_stretch", _refused)
-    judge, apart = _JudgeAtVerify(), _ApartAtTransitions(planner)
-    outcome = _clean_corner_spread(config, planner, [judge, apart])
-    path = _path(outcome)
-    eased = [k for k, t in enumerate(outcome.transitions) if t.target is State.EASE]
-    assert eased, path
-    first = eased[0]
-    assert outcome.transitions[first].reason.startswith("not spread: "), path
-    assert judge.verdicts[0].unfolded  # turned down, though open
-    back = next(k for k in range(first, len(path)) if path[k] == ("ease", "verify"))
-    assert apart.apart[back] < apart.apart[first] - 0.01  # drawn back towards the holder
-    assert len(eased) <= EASES
-    assert judge.verdicts[-1].unfolded
-    assert path[-1] == ("verify", "done")
-    assert outcome.state is State.DONE
-
-    monkeypatch.setattr(_HardPullPast, "update", _slack_past)
-    slack = _clean_corner_spread(config, planner, [])
-    assert State.EASE not in (t.target for t in slack.transitions)
-    assert slack.state is State.NOT_UNFOLDED
-
-
-def _slack_past(
-    self: _HardPullPast, force_n: np.ndarray, holder_tcp: np.ndarray, free_tcp: np.ndarray
-) -> tuple[float, float, float] | None:
-    apart = float(np.linalg.norm(free_tcp[:3, 3] - holder_tcp[:3, 3]))
-    return (apart, 0.5 * PULL_LIMIT_N, 0.0) if apart >= self.apart_m else None
-
-
-def _refused(*_: object) -> None:
-    raise PlanningError("refused for the test")
-
-
 class _JudgeOnEntering(_WorldWatcher):
     """Ground truth whenever the task enters ``state``: INFER for every step's frame (the
     one the task infers from, not the frames that only tell whether the towel still
@@ -299,8 +240,7 @@ def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_po
     assert "a tip" in first.reason, first.reason
     assert judge.verdicts[0].corners_held["left"] == "held"
     assert judge.verdicts[0].corners_held["right"] in ("neighbour_a", "neighbour_b")
-    after = path[path.index(("stretch", "verify")) + 1 :]
-    verdict = next(t for t in after if t[0] == "verify" and t[1] != "ease")  # eased, again
+    verdict = path[path.index(("stretch", "verify")) + 1]
     assert verdict in (("verify", "done"), ("verify", "handover")), verdict
 
 
