@@ -12,6 +12,8 @@ itself). At each, every candidate the task listed is scored where a pinch
 there would close: on the towel, from the cloth vertex nearest the candidate
 to the nearer corner next to the one held. The lowest point is scored against
 the nearest corner not held, which is what it is taken for.
+Each scored step also says where the neighbouring corners hung: how far from the
+holder, over their side's length, and how far down, over the hang.
 Nothing here steers the task: the observer reads the world after the task
 has decided, and the run is cut short by raising out of it.
 """
@@ -64,6 +66,15 @@ class StepScore:
     best_rank: int | None
     lowest_m: float | None
     """The lowest point, when listed: distance on the towel to the nearest corner not held."""
+    hang_over_diagonal: float | None = None
+    """How far the lowest cloth hangs below the holder's TCP, over the towel's diagonal."""
+    from_holder_over_side: tuple[float, ...] = ()
+    """Each neighbouring corner's distance from the holder's TCP over the length of the
+    side that joins it to the held corner, the short side's first: near 1, that side
+    hangs taut."""
+    drop_over_hang: tuple[float, ...] = ()
+    """Each neighbouring corner's height below the holder's TCP over the hang, in the
+    same order: where down the hang to look for it."""
     kinds: tuple[str, ...] = ()
     """Each candidate's kind (:func:`target_kind`), in the task's order, the lowest point
     aside: which kinds lie at a corner is what an order of them should follow."""
@@ -88,6 +99,9 @@ class _Scorer(TaskObserver):
         kinds: list[str] = []
         lowest = None
         visible = False
+        hang = None
+        taut: list[float] = []
+        drops: list[float] = []
         if held is not None:
             seen = world.corners_seen()
             corners = np.array([corner.towel_ab for corner in seen])
@@ -96,6 +110,15 @@ class _Scorer(TaskObserver):
             neighbours = [k ^ 1, k ^ 2]
             visible = any(seen[j].visible for j in neighbours)
             free = [j for j in range(4) if j != k]
+            tcp = world.cell.tcp_pose(world.q, holder)[:3, 3]
+            hang_m = float(np.linalg.norm(vertices[np.argmin(vertices[:, 2])] - tcp))
+            hang = hang_m / float(np.linalg.norm(corners[k ^ 3] - corners[k]))
+            sides = sorted(neighbours, key=lambda j: float(np.linalg.norm(corners[j] - corners[k])))
+            for j in sides:
+                corner = vertices[np.argmin(np.linalg.norm(world.towel_ab - corners[j], axis=1))]
+                side = float(np.linalg.norm(corners[j] - corners[k]))
+                taut.append(round(float(np.linalg.norm(corner - tcp)) / side, 3))
+                drops.append(round(float(tcp[2] - corner[2]) / hang_m, 3))
             for candidate in step.candidates:
                 # Where a pinch there would close: the cloth nearest the point.
                 nearest = np.argmin(np.linalg.norm(vertices - candidate.point_in_base, axis=1))
@@ -119,6 +142,9 @@ class _Scorer(TaskObserver):
                 best_m=None if best is None else round(distances[best], 3),
                 best_rank=best,
                 lowest_m=None if lowest is None else round(lowest, 3),
+                hang_over_diagonal=None if hang is None else round(hang, 3),
+                from_holder_over_side=tuple(taut),
+                drop_over_hang=tuple(drops),
                 kinds=tuple(kinds),
                 distances_m=tuple(round(d, 3) for d in distances),
             )
@@ -165,6 +191,34 @@ def summarise(scores: list[StepScore]) -> dict[str, Any]:
         "median_lowest_m": round(statistics.median(lowest), 3) if lowest else None,
         "lowest_far": sum(d > FAR_M for d in lowest),
         "by_kind": by_kind(scored),
+        "taut_sides": taut_sides(scored),
+    }
+
+
+CLEAN_HANG = 0.95
+"""A hang this close to the diagonal is a corner's clean hang: no fold shortens it."""
+
+
+def taut_sides(scores: list[StepScore]) -> dict[str, Any]:
+    """Over clean hangs, the range of each neighbouring corner's distance from the holder
+    (over its side) and drop (over the hang), short side and long: how regularly a towel
+    hung from a corner holds its neighbours, for a detector or a ranking to lean on."""
+    clean = [
+        s for s in scores if s.hang_over_diagonal is not None and s.hang_over_diagonal >= CLEAN_HANG
+    ]
+
+    def span(values: list[float]) -> list[float] | None:
+        return [min(values), max(values)] if values else None
+
+    return {
+        "clean_hangs": len(clean),
+        **{
+            side: {
+                "from_holder_over_side": span([s.from_holder_over_side[i] for s in clean]),
+                "drop_over_hang": span([s.drop_over_hang[i] for s in clean]),
+            }
+            for i, side in enumerate(("short_side", "long_side"))
+        },
     }
 
 

@@ -55,6 +55,11 @@ def test_candidates_at_the_corners_score_their_distance_on_the_towel(config: Cel
     assert second.lowest_m == 0.0  # the lowest point is taken for the nearest free corner
     assert second.candidates == 1
     assert (first.kinds, first.distances_m) == (("mapped", "mapped"), (0.0, HEIGHT))
+    # Hung by a corner, the 0.4 m side's corner first, both about a side from the TCP.
+    assert len(first.from_holder_over_side) == len(first.drop_over_hang) == 2
+    assert all(0.5 < r <= 1.05 for r in first.from_holder_over_side), first
+    assert first.hang_over_diagonal is not None
+    assert 0.5 < first.hang_over_diagonal <= 1.05
     kinds = target_bench.summarise(scorer.scores)["by_kind"]
     assert kinds["mapped"] == {
         "listed": 3,
@@ -95,3 +100,28 @@ def test_a_seed_that_crashes_is_reported_and_the_rest_still_scored(
     assert result["errors"] == {4: "HardwareError('left wrist cannot turn the towel by 3.10 rad')"}
     assert result["handed_corner"]["frames"] == 1
     assert result["handed_corner"]["first_at_corner_rate"] == 1.0
+
+
+def test_taut_sides_span_the_clean_hangs_only() -> None:
+    def score(hang: float, taut: tuple[float, float], drop: tuple[float, float]) -> StepScore:
+        return StepScore(
+            0, 1, "clean", "held", True, True, 1, 0.0, 0.0, 0, None,
+            hang_over_diagonal=hang, from_holder_over_side=taut, drop_over_hang=drop,
+        )  # fmt: skip
+
+    spans = target_bench.taut_sides(
+        [
+            score(0.99, (0.9, 1.0), (0.5, 0.8)),
+            score(0.96, (0.85, 0.95), (0.4, 0.9)),
+            score(0.7, (0.3, 0.4), (0.1, 0.2)),  # folded: shortened, left out
+        ]
+    )
+    assert spans["clean_hangs"] == 2
+    assert spans["short_side"] == {
+        "from_holder_over_side": [0.85, 0.9],
+        "drop_over_hang": [0.4, 0.5],
+    }
+    assert spans["long_side"] == {
+        "from_holder_over_side": [0.95, 1.0],
+        "drop_over_hang": [0.8, 0.9],
+    }
