@@ -5,8 +5,6 @@ from __future__ import annotations
 from collections.abc import Callable
 from pathlib import Path
 
-import cv2
-import numpy as np
 import pytest
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
@@ -55,17 +53,3 @@ def detect(config: CellConfig) -> Detect:
         return detect_features(frame, (float(pixel[0]), float(pixel[1])), point)
 
     return run
-
-
-def saved_frame(config: CellConfig, png: Path) -> DepthFrame:
-    """A frame of the default camera saved as 16-bit millimetres (a simulated capture)."""
-    millimetres = cv2.imread(str(png), cv2.IMREAD_UNCHANGED)
-    assert millimetres is not None, f"cannot read {png}"
-    camera = config.camera
-    return DepthFrame(
-        millimetres.astype(np.float32) / 1000.0,
-        camera.camera_info.intrinsics,
-        camera.pose_in_base.matrix,
-        camera.frame_id,
-        0.0,
-    )

@@ -80,12 +80,18 @@ def read_frame(folder: Path) -> tuple[DepthFrame, FrameTruth]:
     return read_depth_frame(folder / "depth.png", folder / "camera.yaml"), read_truth(folder)
 
 
-def read_depth_frame(depth_png: Path, camera_yaml: Path) -> DepthFrame:
+def read_depth_m(depth_png: Path) -> np.ndarray:
+    """A 16-bit millimetre depth image (:func:`depth_millimetres`) as float32 metres."""
     millimetres = cv2.imread(str(depth_png), cv2.IMREAD_UNCHANGED)
     if millimetres is None:
         raise DatasetError(f"cannot read depth image {depth_png}")
     if millimetres.dtype != np.uint16 or millimetres.ndim != 2:
         raise DatasetError(f"{depth_png} is not a single-channel 16-bit depth image")
+    return (millimetres.astype(np.float64) / 1000.0).astype(np.float32)
+
+
+def read_depth_frame(depth_png: Path, camera_yaml: Path) -> DepthFrame:
+    depth_m = read_depth_m(depth_png)
     try:
         camera = yaml.safe_load(camera_yaml.read_text())
         info = CameraInfo.model_validate(camera["camera_info"])
@@ -108,7 +114,7 @@ def read_depth_frame(depth_png: Path, camera_yaml: Path) -> DepthFrame:
         ) from None
     intrinsics: CameraIntrinsics = info.intrinsics
     return DepthFrame(
-        depth_m=(millimetres.astype(np.float64) / 1000.0).astype(np.float32),
+        depth_m=depth_m,
         intrinsics=intrinsics,
         camera_in_base=camera_in_base,
         frame_id=frame_id,

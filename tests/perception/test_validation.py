@@ -18,7 +18,7 @@ from unfold_towel.robots.sim.depth_camera import capture
 from unfold_towel.robots.sim.layered import layered_frame, static_view
 from unfold_towel.tasks.hold import grasp_from_cell
 
-from tests.conftest import saved_frame
+from tests.frames import saved_frame
 
 
 @pytest.fixture(scope="module")

@@ -23,7 +23,7 @@ from unfold_towel.tasks.spread import (
     spread_distances,
 )
 
-from tests.conftest import saved_frame
+from tests.frames import saved_frame
 
 PLANE_X_M = 0.55
 TOP_Z_M = 1.4
