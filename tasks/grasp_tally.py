@@ -12,6 +12,7 @@ that layer), and did the towel then hang open. The pipeline never sees them.
 
 from __future__ import annotations
 
+from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
@@ -44,6 +45,8 @@ class GraspTruth:
     a check that turns the spread down lets go in the same turn of the loop."""
     believed: bool | None = None
     """The spread check found the towel unfolded. None when no spread check followed."""
+    failed: tuple[str, ...] = ()
+    """The tests of the spread check that turned it down (``SpreadCheck.failed``)."""
     aimed_m: float | None = None
     """On the unfolded towel, from the cloth nearest the target, when it was planned, to
     the nearest corner next to the held one (None: the holder held no corner)."""
@@ -96,6 +99,9 @@ class GraspTally(TaskObserver):
             and self.grasps[-1].believed is None
         ):
             self.grasps[-1].believed = transition.target is State.DONE
+            check = task.steps[-1].spread
+            if check is not None:
+                self.grasps[-1].failed = check.failed
 
     def captured(self, frame: DepthFrame) -> None:
         task = self.task
@@ -128,7 +134,7 @@ def summarise_grasps(grasps: list[GraspTruth]) -> dict[str, Any]:
     }
 
 
-def _counts(grasps: list[GraspTruth]) -> dict[str, int]:
+def _counts(grasps: list[GraspTruth]) -> dict[str, Any]:
     for_corner = [g for g in grasps if g.checked != State.HANDOVER.value]
     at_corner = [g for g in for_corner if g.at_corner]
     alone = [g for g in at_corner if g.sheets == 1]
@@ -145,6 +151,16 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, int]:
         "opened_corner_with_another_sheet": sum(bool(g.opened) for g in more),
         "opened_elsewhere": sum(bool(g.opened) for g in for_corner if not g.at_corner),
         "opened_turned_down": sum(bool(g.opened) and g.believed is False for g in for_corner),
+        "opened_turned_down_by": dict(
+            sorted(
+                Counter(
+                    test
+                    for g in for_corner
+                    if g.opened and g.believed is False
+                    for test in g.failed
+                ).items()
+            )
+        ),
         "aimed_at_a_neighbouring_corner": len(aimed),
         "aimed_there_caught_elsewhere": sum(not g.at_corner for g in aimed),
         "near_misses": sum(
@@ -163,10 +179,16 @@ def describe_grasps(grasps: tuple[GraspTruth, ...]) -> str:
         f"{counts['at_a_neighbouring_corner']} at a corner, "
         f"{counts['corner_with_another_sheet']} of them with another sheet, "
         f"{counts['opened_corner_alone'] + counts['opened_corner_with_another_sheet']} opened, "
-        f"{counts['opened_turned_down']} of all opened turned down by the check, "
+        f"{counts['opened_turned_down']} of all opened turned down by the check"
+        f"{_by_test(counts['opened_turned_down_by'])}, "
         f"{counts['aimed_at_a_neighbouring_corner']} aimed at a corner, "
         f"{plural(counts['near_misses'], 'near miss')})"
     )
+
+
+def _by_test(by: dict[str, int]) -> str:
+    """The tests that turned open spreads down, as " (step 1, uneven 2)"; "" for none."""
+    return f" ({', '.join(f'{test} {n}' for test, n in by.items())})" if by else ""
 
 
 def plural(count: int, noun: str) -> str:

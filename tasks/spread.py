@@ -178,6 +178,30 @@ class SpreadCheck:
     """Every test passed but the one for folds and perhaps the level bottom's (a fold
     steps the bottom too): held by its corners, the towel would hang spread if the
     cloth pinched in with them fell open."""
+    failed: tuple[str, ...] = ()
+    """The tests the spread failed, by name (:data:`TESTS`), so that a benchmark can
+    count which of them turn down towels that ground truth has open."""
+
+
+TESTS = (
+    "lost",
+    "close",
+    "no_towel",
+    "top",
+    "beyond",
+    "uneven",
+    "shallow",
+    "short",
+    "step",
+    "unseen",
+    "fold",
+    "across",
+)
+"""The check's tests, in the order it applies them: the free gripper lost the towel,
+the grippers too close for the side, no towel between them, the top edge not straight,
+cloth beyond a gripper, the bottom uneven for its depth, too shallow, spanning too
+little of the hang, the bottom stepped, perception finding no towel, a fold hanging
+from a gripper, an edge across the towel."""
 
 
 def shortest_side(hang_m: float) -> float:
@@ -430,7 +454,9 @@ def check_spread(
     a, b = holder_tcp[:3, 3], free_tcp[:3, 3]
     apart = float(np.linalg.norm(b - a))
     if not free_holding:
-        return SpreadCheck(False, "the free gripper lost the towel", apart, 0.0, 0.0)
+        return SpreadCheck(
+            False, "the free gripper lost the towel", apart, 0.0, 0.0, failed=("lost",)
+        )
     if shortest_side_m is not None and apart < MIN_APART_FRACTION * shortest_side_m:
         return SpreadCheck(
             False,
@@ -439,6 +465,7 @@ def check_spread(
             apart,
             0.0,
             0.0,
+            failed=("close",),
         )
     camera_xyz = frame.camera_in_base[:3, 3]
     towards, lateral = view_axes((a + b) / 2, camera_xyz)
@@ -459,7 +486,14 @@ def check_spread(
     )
     towel = points[keep]
     if len(towel) < 100:
-        return SpreadCheck(False, "no towel in view between the grippers", apart, 0.0, 0.0)
+        return SpreadCheck(
+            False,
+            "no towel in view between the grippers",
+            apart,
+            0.0,
+            0.0,
+            failed=("no_towel",),
+        )
     s = towel @ lateral
     outside = float(np.mean((s < s_a - OUTSIDE_M) | (s > s_b + OUTSIDE_M)))
     # Points within GRIPPER_RADIUS_M of either TCP were dropped as the gripper's own: no
@@ -479,20 +513,27 @@ def check_spread(
     fraction = float(np.mean(straight)) if straight else 0.0
     depth, step, uneven = _bottom(towel, s, a, b, lateral, s_a, s_b)
     spans = float(np.hypot(apart, depth))
-    outline = (
-        fraction >= TOP_STRAIGHT_FRACTION
-        and outside <= OUTSIDE_FRACTION
-        and uneven <= BOTTOM_UNEVEN_FRACTION
-        and depth >= MIN_DEPTH_FRACTION * apart
-        and (hang_m is None or spans >= MIN_DIAGONAL_FRACTION * hang_m)
-    )
+    outline_failed = {
+        "top": fraction < TOP_STRAIGHT_FRACTION,
+        "beyond": outside > OUTSIDE_FRACTION,
+        "uneven": uneven > BOTTOM_UNEVEN_FRACTION,
+        "shallow": depth < MIN_DEPTH_FRACTION * apart,
+        "short": hang_m is not None and spans < MIN_DIAGONAL_FRACTION * hang_m,
+    }
+    outline = not any(outline_failed.values())
     # Perception costs more than the rest of the check: only a towel that passes the
     # rest needs it (for the verdict, and for whether a fold at the holder is all that
     # is wrong).
     inner = inner_edges(frame, holder_tcp, free_tcp) if outline else None
-    folded = inner is None or max(inner.from_holder_m, inner.from_free_m) > FOLD_M
     layered = inner is not None and inner.widest_across_m > ACROSS_FRACTION * apart
-    spread = outline and step <= BOTTOM_LEVEL_M and not folded and not layered
+    failed = {
+        **outline_failed,
+        "step": step > BOTTOM_LEVEL_M,
+        "unseen": outline and inner is None,
+        "fold": inner is not None and max(inner.from_holder_m, inner.from_free_m) > FOLD_M,
+        "across": layered,
+    }
+    spread = not any(failed.values())
     reason = (
         f"grippers {apart:.2f} m apart, top edge straight over {fraction:.0%}, "
         f"{outside:.1%} of the cloth beyond the grippers, hanging {depth:.2f} m below "
@@ -510,7 +551,17 @@ def check_spread(
             f"{inner.widest_across_m:.2f} m"
         )
     return SpreadCheck(
-        spread, reason, apart, fraction, outside, depth, uneven, step, inner, outline
+        spread,
+        reason,
+        apart,
+        fraction,
+        outside,
+        depth,
+        uneven,
+        step,
+        inner,
+        outline,
+        tuple(test for test, failing in failed.items() if failing),
     )
 
 

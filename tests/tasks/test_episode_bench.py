@@ -116,12 +116,23 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
         ),
         # Aimed at the corner, caught 8 cm off it: a near miss made in the reach.
         GraspTruth(False, 1, "not_square", checked="taut", aimed_m=0.04, caught_m=0.08),
-        GraspTruth(False, 1, "mapped", "spread", True, False, aimed_m=0.3, caught_m=0.28),
+        GraspTruth(
+            False,
+            1,
+            "mapped",
+            "spread",
+            True,
+            False,
+            failed=("uneven", "step"),
+            aimed_m=0.3,
+            caught_m=0.28,
+        ),
     ]
     tally = summarise_grasps(grasps)
     line = describe_grasps(tuple(grasps))
     assert line.startswith("5 grasps (1 handover, 2 at a corner"), line
     assert line.endswith("3 aimed at a corner, 1 near miss)"), line
+    assert "1 of all opened turned down by the check (step 1, uneven 1)," in line, line
     assert (tally["aimed_at_a_neighbouring_corner"], tally["aimed_there_caught_elsewhere"]) == (
         3,
         1,
@@ -133,6 +144,7 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
     assert (tally["opened_corner_alone"], tally["opened_corner_with_another_sheet"]) == (1, 0)
     assert tally["opened_elsewhere"] == 1
     assert tally["opened_turned_down"] == 1  # the check missed the mapped grasp's spread
+    assert tally["opened_turned_down_by"] == {"step": 1, "uneven": 1}
     tip = tally["by_target"]["square_over_cloth"]
     assert (
         tip["made"],

@@ -106,6 +106,7 @@ def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
     frame = _hanging_sheet(config, 0.4, 0.3)
     check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
     assert check.spread, check.reason
+    assert check.failed == ()
 
 
 @pytest.mark.parametrize(("step_m", "spread"), [(0.02, True), (0.09, False)])
@@ -119,6 +120,7 @@ def test_a_bottom_stepped_like_a_side_held_below_its_corner_is_not_spread(
     frame = _hanging_sheet(config, 0.6, 0.5, bottom_step_m=step_m)
     check = check_spread(frame, _tcp(0.3), _tcp(-0.3), True, 0.6, config.table, hang_m=0.78)
     assert check.spread is spread, check.reason
+    assert check.failed == (() if spread else ("step",))
     assert check.bottom_step_m == pytest.approx(0.7 * step_m, abs=0.01)
     assert check.bottom_uneven_fraction < 0.15
 
@@ -153,6 +155,7 @@ def test_a_fold_hanging_from_the_holder_is_seen_and_not_spread(config: CellConfi
     check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
     assert not check.spread
     assert check.spread_but_for_folds
+    assert "fold" in check.failed
     assert check.inner is not None
     assert check.inner.from_holder_m > FOLD_M, check.reason
     assert check.inner.from_free_m < 0.05, check.reason
@@ -213,6 +216,7 @@ def test_a_towel_folded_up_on_itself_is_not_spread(config: CellConfig) -> None:
     check = check_spread(frame, _tcp(0.3), _tcp(-0.3), True, 0.5, config.table, hang_m=0.65)
     assert check.spread_but_for_folds, check.reason
     assert not check.spread
+    assert check.failed == ("across",)
     assert check.inner is not None
     assert check.inner.widest_across_m > 0.5 * check.apart_m, check.reason
     assert max(check.inner.from_holder_m, check.inner.from_free_m) <= FOLD_M, check.reason
@@ -263,6 +267,7 @@ def test_a_long_towel_spread_by_its_short_side_passes(config: CellConfig) -> Non
     )
     assert not square.spread
     assert "under 80%" in square.reason
+    assert square.failed == ("close",)
     check = check_spread(
         frame, _tcp(0.21), _tcp(-0.21), True, shortest_side(0.9), config.table, hang_m=0.9
     )
@@ -278,6 +283,7 @@ def test_a_towel_that_hung_longer_than_its_spread_spans_is_not_spread(
     check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.9)
     assert not check.spread
     assert "spanning 0.50 m of the 0.90 m" in check.reason
+    assert check.failed == ("short",)
 
 
 def test_grippers_too_close_for_the_short_spread_go_straight_to_where_they_are(
