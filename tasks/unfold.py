@@ -118,6 +118,13 @@ class UnfoldTask:
         self._hang_m: float | None = None
         """The farthest the towel hung below the holder alone at an unfolding capture."""
         self.phase = "acquire" if self.task.acquire_corner else "unfold"
+        self._own_hold = self.phase == "acquire"
+        """The holder holds what the free arm took as the towel's lowest point: a tip, one
+        layer. A corner handed to the cell may hold more cloth pinched in with it, a fold
+        no grasp by the free arm undoes, so the topology strategy's first grasp takes the
+        lowest point and the holder lets go, as the seed paper regrasps when its corners
+        are hidden. On the episode benchmark at 3b46d60 (topology, seeds 1000-1049), 7 of
+        14 clean hangs unfolded, 1 of 36 with cloth pinched in at the corner."""
         self.state = State.START
         self.entered_s = cell.clock.now()
         self.started_s = self.entered_s
@@ -460,18 +467,10 @@ class UnfoldTask:
                 else:
                     self._candidates = self._unfold_candidates(step.inference, frame)
                 self._candidates = self._untried_first(self._candidates)
-                if self.grasps < self.max_regrasps:
-                    # A tip over a layer first, else the lowest point, the holder letting
-                    # go, so the towel hangs afresh from the opposite corner and the scan
-                    # looks at the new hang. Only with a grasp to spare after it; the
-                    # others stay behind, for a lowest point out of reach. A corner
-                    # handed to the cell may hold a fold pinched in with it, which no
-                    # grasp by the free arm undoes (on the episode benchmark at 3b46d60,
-                    # 7 of 14 clean hangs unfolded, 1 of 36 with cloth pinched in); and
-                    # whatever the hold, corners in view other than tips seldom are
-                    # corners (benchmark seeds 1028-1049 at 760ed3a, `bench episodes`'
-                    # grasp tally: 7 of 37 grasps at them took a neighbouring corner, 1
-                    # opened the towel; 19 of 21 tips did, 8 opened).
+                if not self._own_hold and self.grasps < self.max_regrasps:
+                    # Only with a grasp to spare after it; the others stay behind it, for
+                    # a lowest point out of reach. A corner tip over a layer is taken
+                    # before it: that is a corner far more often than not.
                     with suppress(PerceptionError):
                         self._candidates.insert(0, self._lowest(step))
                     self._candidates = self._tip(perceived, frame) + self._candidates
@@ -504,7 +503,7 @@ class UnfoldTask:
 
     def _tip(self, perceived: Perceived, frame: DepthFrame) -> list[Candidate]:
         """The likeliest corner in view, when it is a tip over a layer and not tried yet:
-        grasped before the lowest point. On development frames such a
+        grasped from a handed hold before the lowest point. On development frames such a
         tip was a corner next to the held one far more often than any other candidate,
         and taking it saves the grasp the lowest point costs whenever the towel then
         spreads; when it does not, the free gripper keeps the tip as the new corner held,
@@ -902,6 +901,7 @@ class UnfoldTask:
             self.holder, self.free = self.free, self.holder
             self._holder_hold_q = None
             self.phase = "unfold"
+            self._own_hold = True
             # Points let go were kept relative to the old holder: they mean nothing now.
             self._tried = []
             self._after_return = State.PRESENT
