@@ -111,6 +111,36 @@ class CellModel:
     def tcp_pose(self, q: JointConfiguration, arm: ArmName) -> HomogeneousMatrix:
         return self.frame_pose(q, tcp_frame(arm))
 
+    def arm_distance(self, q: JointConfiguration, points: npt.ArrayLike) -> FloatArray:
+        """Each point's distance (m, base frame) to the nearest collision envelope of
+        either arm at ``q``, 0 inside one: which points of a depth frame are the robot
+        itself. The envelopes hold every link's mesh, so a point they hold may be air
+        beside a link, never a link outside them."""
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
+        data = self.model.createData()
+        geometry = pin.GeometryData(self.collision_model)
+        pin.updateGeometryPlacements(
+            self.model, data, self.collision_model, geometry, np.asarray(q, dtype=np.float64)
+        )
+        nearest = np.full(len(p), np.inf)
+        for index, obj in enumerate(self.collision_model.geometryObjects):
+            if self.geometry_owner[index] == "world":
+                continue
+            placement = geometry.oMg[index]
+            local = (p - placement.translation) @ placement.rotation
+            shape = obj.geometry
+            if isinstance(shape, coal.Capsule):
+                along = np.clip(local[:, 2], -shape.halfLength, shape.halfLength)
+                local[:, 2] -= along
+                distance = np.linalg.norm(local, axis=1) - shape.radius
+            elif isinstance(shape, coal.Box):
+                outside = np.maximum(np.abs(local) - np.asarray(shape.halfSide), 0.0)
+                distance = np.linalg.norm(outside, axis=1)
+            else:
+                raise TypeError(f"{obj.name}: no distance for a {type(shape).__name__}")
+            nearest = np.minimum(nearest, np.maximum(distance, 0.0))
+        return nearest
+
 
 def _arm_chain(model: pin.Model, config: CellConfig, name: ArmName) -> ArmChain:
     arm = config.arms[name]

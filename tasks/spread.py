@@ -44,6 +44,13 @@ OUTSIDE_FRACTION = 0.15
 GRIPPER_RADIUS_M = 0.07
 SLAB_M = 0.3
 """Towel points lie within this distance of the grippers along the viewing axis."""
+ARM_MARGIN_M = 0.02
+"""Points this close to an arm's collision envelope are the arm: the sensor's noise at
+2 m is under a centimetre. A gripper's body stands off its TCP by more than
+GRIPPER_RADIUS_M: at the hold pose, turned for a view, the holder's reached 7-10 cm to
+the side of its TCP and 6 cm above it, and on a 0.30 m spread (development seed 2871,
+ground truth open) the top edge's two bins beside the holder read it as cloth 5.6 cm above
+the line between the grippers, which turned the spread down."""
 TABLE_MARGIN_M = 0.03
 """Points this close to the stand are the stand: its face, 2 m from the camera, reads
 about a centimetre off, and a camera to one side sees it beside a long spread."""
@@ -439,6 +446,7 @@ def check_spread(
     shortest_side_m: float | None,
     table: TableConfig,
     hang_m: float | None = None,
+    arm_distance: Callable[[FloatArray], FloatArray] | None = None,
 ) -> SpreadCheck:
     """Whether the towel hangs spread between the grippers, from one frame.
 
@@ -450,6 +458,11 @@ def check_spread(
     gripper in front of the towel, and perception sees its borders (:data:`FOLD_M`); a
     towel folded up on itself shows the border of its second layer running across it
     (:data:`ACROSS_FRACTION`).
+
+    ``arm_distance`` gives base-frame points' distance to the robot's links
+    (``CellModel.arm_distance`` at the frame's joints): points within
+    :data:`ARM_MARGIN_M` of them are the robot, not cloth. Without it, only the balls
+    of GRIPPER_RADIUS_M around the TCPs are left out.
     """
     a, b = holder_tcp[:3, 3], free_tcp[:3, 3]
     apart = float(np.linalg.norm(b - a))
@@ -485,6 +498,8 @@ def check_spread(
         & ~table.near(points, TABLE_MARGIN_M)
     )
     towel = points[keep]
+    if arm_distance is not None:
+        towel = towel[arm_distance(towel) > ARM_MARGIN_M]
     if len(towel) < 100:
         return SpreadCheck(
             False,

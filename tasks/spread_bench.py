@@ -170,6 +170,7 @@ def run_case(config: CellConfig, seed: int, case: str) -> SpreadCase:
         cell.grippers[free].holding(),
         believed_side,
         config.table,
+        arm_distance=lambda points: model.arm_distance(world.q, points),
     )
     truth = world.judge()
     taut_top = (

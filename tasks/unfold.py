@@ -1005,6 +1005,7 @@ class UnfoldTask:
             self._chosen.shortest_side_m if self._chosen else None,
             self.config.table,
             self._hang_m,
+            lambda points: self.model.arm_distance(q, points),
         )
         step = self.steps[-1]
         step.spread, step.spread_frame = check, frame

@@ -66,6 +66,25 @@ def test_capsules_enclose_the_link_meshes(cell: CellModel) -> None:
             assert np.max(capsule.distance_to(vertices)) <= 1e-9
 
 
+def test_arm_distance_is_zero_on_the_links_and_grows_off_them(cell: CellModel) -> None:
+    """The fingers, a gripper's body and a forearm's axis read 0; a point a metre in front
+    of the TCP reads as far as the nearest link; the stand and table are not the arms."""
+    q = cell.home()
+    tcp = cell.tcp_pose(q, "left")
+    _, finger_a, _ = gripper_links("left")
+    on = [
+        cell.frame_pose(q, finger_a)[:3, 3],
+        cell.frame_pose(q, "left_gripper_body")[:3, 3],
+        cell.frame_pose(q, "left_forearm_link")[:3, 3],
+    ]
+    assert np.allclose(cell.arm_distance(q, on), 0.0)
+    ahead = tcp[:3, 3] + tcp[:3, 2]  # a metre along the approach, out past the fingers
+    distance = cell.arm_distance(q, [ahead])[0]
+    assert 0.8 < distance <= 1.0
+    table = cell.frame_pose(q, "table")[:3, 3]
+    assert cell.arm_distance(q, [table])[0] > 0.1
+
+
 def test_baxter_loads_through_the_same_path() -> None:
     cell = CellModel.from_config(load_cell(BAXTER_YAML))
     assert [cell.arms[a].dof for a in ("left", "right")] == [7, 7]

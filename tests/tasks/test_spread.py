@@ -39,6 +39,7 @@ def _hanging_sheet(
     flap_at_y_m: float | None = None,
     bottom_step_m: float = 0.0,
     front_layer_m: float | None = None,
+    box: tuple[float, float, float, float] | None = None,
 ) -> DepthFrame:
     """Depth, through the sensor model, of a flat sheet in the plane x = 0.55 m facing
     the camera, its top edge straight between y = centre +- width/2 at the grippers'
@@ -48,7 +49,8 @@ def _hanging_sheet(
     widening inwards to FLAP_WIDTH_M 90% of the way down. With ``bottom_step_m``, the
     bottom edge rises linearly by that much from the -y side to the +y side. With
     ``front_layer_m``, a second layer FLAP_M in front hangs across the whole width from
-    the top to that depth, as a towel folded up on itself does."""
+    the top to that depth, as a towel folded up on itself does. ``box`` (y from, y to, z
+    from, z to) is a face FLAP_M in front, as a gripper's body shows beside its TCP."""
     camera = config.camera
     intrinsics = camera.camera_info.intrinsics
     camera_in_base = camera.pose_in_base.matrix
@@ -83,6 +85,10 @@ def _hanging_sheet(
         on_front = (np.abs(flap[..., 1] - centre_y_m) <= width_m / 2) & (flap[..., 2] <= TOP_Z_M)
         on_front &= flap[..., 2] >= TOP_Z_M - front_layer_m
         sheet_t = np.where(on_front, np.minimum(sheet_t, t_flap), sheet_t)
+    if box is not None:
+        on_box = (flap[..., 1] >= box[0]) & (flap[..., 1] <= box[1])
+        on_box &= (flap[..., 2] >= box[2]) & (flap[..., 2] <= box[3])
+        sheet_t = np.where(on_box, np.minimum(sheet_t, t_flap), sheet_t)
     table = config.table
     t_stand = (table.x_range_m[1] - origin[0]) / rays_base[..., 0]
     stand = origin + t_stand[..., None] * rays_base
@@ -107,6 +113,30 @@ def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
     check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
     assert check.spread, check.reason
     assert check.failed == ()
+
+
+def test_the_holders_body_beside_its_tcp_is_not_the_towels_top(config: CellConfig) -> None:
+    """At the hold pose, turned for a view, the holder's gripper body reached 7-10 cm to
+    the side of its TCP and 6 cm above it (development seed 2871; here 7-11 cm): outside the ball of
+    GRIPPER_RADIUS_M, the top edge's bins beside the holder took it for cloth above the
+    line between the grippers and turned down a towel ground truth had open. The arms'
+    own envelopes say which points are the robot."""
+    box = (0.04, 0.08, 1.40, 1.46)
+    frame = _hanging_sheet(config, 0.3, 0.3, box=box)
+    free = _tcp(-0.15)
+    free[2, 3] += 0.009  # as there: the free gripper a little higher
+    plain = check_spread(frame, _tcp(0.15), free, True, 0.3, config.table)
+    assert "top" in plain.failed, plain.reason
+
+    def arm_distance(points: np.ndarray) -> np.ndarray:
+        low = np.array([PLANE_X_M - 2 * FLAP_M, box[0], box[2]])
+        high = np.array([PLANE_X_M + 2 * FLAP_M, box[1], box[3]])
+        return np.linalg.norm(np.maximum(np.maximum(low - points, points - high), 0.0), axis=1)
+
+    check = check_spread(
+        frame, _tcp(0.15), free, True, 0.3, config.table, arm_distance=arm_distance
+    )
+    assert check.spread, check.reason
 
 
 @pytest.mark.parametrize(("step_m", "spread"), [(0.02, True), (0.09, False)])
