@@ -131,7 +131,9 @@ def test_the_holders_body_beside_its_tcp_is_not_the_towels_top(config: CellConfi
     def arm_distance(points: np.ndarray) -> np.ndarray:
         low = np.array([PLANE_X_M - 2 * FLAP_M, box[0], box[2]])
         high = np.array([PLANE_X_M + 2 * FLAP_M, box[1], box[3]])
-        return np.linalg.norm(np.maximum(np.maximum(low - points, points - high), 0.0), axis=1)
+        outside = np.maximum(np.maximum(low - points, points - high), 0.0)
+        distance: np.ndarray = np.sqrt((outside**2).sum(axis=1))
+        return distance
 
     check = check_spread(
         frame, _tcp(0.15), free, True, 0.3, config.table, arm_distance=arm_distance
