@@ -14,7 +14,7 @@ import coal
 import numpy as np
 import numpy.typing as npt
 import pinocchio as pin
-from unfold_towel.arms.capsules import enclosing_capsules
+from unfold_towel.arms.capsules import Capsule, enclosing_capsules
 from unfold_towel.arms.cell_urdf import compose_cell_urdf, tcp_frame
 from unfold_towel.configs.cell import ArmName, CellConfig
 from unfold_towel.errors import ConfigError
@@ -130,9 +130,8 @@ class CellModel:
             local = (p - placement.translation) @ placement.rotation
             shape = obj.geometry
             if isinstance(shape, coal.Capsule):
-                along = np.clip(local[:, 2], -shape.halfLength, shape.halfLength)
-                local[:, 2] -= along
-                distance = np.linalg.norm(local, axis=1) - shape.radius
+                half = np.array([0.0, 0.0, shape.halfLength])
+                distance = Capsule(-half, half, shape.radius).distance_to(local)
             elif isinstance(shape, coal.Box):
                 outside = np.maximum(np.abs(local) - np.asarray(shape.halfSide), 0.0)
                 distance = np.linalg.norm(outside, axis=1)

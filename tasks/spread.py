@@ -186,29 +186,14 @@ class SpreadCheck:
     steps the bottom too): held by its corners, the towel would hang spread if the
     cloth pinched in with them fell open."""
     failed: tuple[str, ...] = ()
-    """The tests the spread failed, by name (:data:`TESTS`), so that a benchmark can
-    count which of them turn down towels that ground truth has open."""
-
-
-TESTS = (
-    "lost",
-    "close",
-    "no_towel",
-    "top",
-    "beyond",
-    "uneven",
-    "shallow",
-    "short",
-    "step",
-    "unseen",
-    "fold",
-    "across",
-)
-"""The check's tests, in the order it applies them: the free gripper lost the towel,
-the grippers too close for the side, no towel between them, the top edge not straight,
-cloth beyond a gripper, the bottom uneven for its depth, too shallow, spanning too
-little of the hang, the bottom stepped, perception finding no towel, a fold hanging
-from a gripper, an edge across the towel."""
+    """The tests the spread failed, so that a benchmark can count which of them turn
+    down towels ground truth has open. In the order the check applies them: "lost" (the
+    free gripper lost the towel), "close" (the grippers too close for the side),
+    "no_towel" (none between them), "top" (the top edge not straight), "beyond" (cloth
+    beyond a gripper), "uneven" (the bottom, for its depth), "shallow", "short"
+    (spanning too little of the hang), "step" (the bottom stepped), "unseen"
+    (perception finds no towel), "fold" (hanging from a gripper), "across" (an edge
+    across the towel)."""
 
 
 def shortest_side(hang_m: float) -> float:
@@ -540,13 +525,12 @@ def check_spread(
     # rest needs it (for the verdict, and for whether a fold at the holder is all that
     # is wrong).
     inner = inner_edges(frame, holder_tcp, free_tcp) if outline else None
-    layered = inner is not None and inner.widest_across_m > ACROSS_FRACTION * apart
     failed = {
         **outline_failed,
         "step": step > BOTTOM_LEVEL_M,
         "unseen": outline and inner is None,
         "fold": inner is not None and max(inner.from_holder_m, inner.from_free_m) > FOLD_M,
-        "across": layered,
+        "across": inner is not None and inner.widest_across_m > ACROSS_FRACTION * apart,
     }
     spread = not any(failed.values())
     reason = (

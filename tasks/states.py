@@ -1,7 +1,7 @@
 """The unfolding task's states and the only transitions allowed between them.
 
 One unfolding step is CAPTURE, INFER, PLAN, REACH, CLOSE, RETREAT, CHECK. A
-grasp believed to be the neighbouring corner then goes SPREAD, VERIFY. A grasp
+grasp believed to be the neighbouring corner then goes SPREAD, STRETCH, VERIFY. A grasp
 on a side short of the corner goes TAUT (that side drawn taut between the
 grippers, so the rest of it hangs free) and VIEW (a frame of it), then
 RELEASE, RETURN and back to CAPTURE as a regrasp. A grasp of the lowest point
