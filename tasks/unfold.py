@@ -136,6 +136,9 @@ class UnfoldTask:
         """The step index whose frame already shows the towel turned."""
         self._carried_for = -1
         """The grasp count for which the towel was already carried into reach."""
+        self._scanned_for = -1
+        """The grasp count when the holder last turned the towel through a scan: one scan
+        per grasp, so a hang offering nothing square in any view is grasped as it is."""
         self._came_by: dict[ArmName, list[FloatArray]] = {arm: [] for arm in config.arms}
         """Per arm, where each segment it was sent along since it was last sent home
         started: the way back when no other way home is clear."""
@@ -499,7 +502,28 @@ class UnfoldTask:
             observer.inferred(step)
         if not self._candidates:
             return self._capture_failed("no pinchable point in view")
+        if self._nothing_square_first():
+            self._scanned_for = self.grasps
+            self._scan = []
+            step.outcome = "nothing square in view"
+            return State.CAPTURE, "nothing square in view; turning the towel through a scan"
         return State.PLAN, f"{len(self._candidates)} grasp candidates"
+
+    def _nothing_square_first(self) -> bool:
+        """Whether the first candidate is a vertex that is not square, or a mapped target,
+        with no scan since the last grasp and a grasp left to make. Those lie at a corner
+        next to the held one in about one listing in twenty (``bench targets`` by kind), a
+        square vertex in a quarter, a tip over a layer in most; other views of the same
+        hang show other vertices, and looking costs no grasp."""
+        first = self._candidates[0]
+        return (
+            self.phase == "unfold"
+            and self.strategy is Strategy.TOPOLOGY
+            and not first.handover
+            and first.corner_group in (None, "not_square")
+            and self._scanned_for != self.grasps
+            and self.grasps <= self.max_regrasps
+        )
 
     def _tip(self, perceived: Perceived, frame: DepthFrame) -> list[Candidate]:
         """The likeliest corner in view, when it is a tip over a layer and not tried yet:
@@ -886,6 +910,7 @@ class UnfoldTask:
             # A hang the cell made itself faces the camera however the grasp left it;
             # edge-on, its layers stack along the view and neither corner nor side shows.
             self._scan = []
+            self._scanned_for = self.grasps
             return State.CAPTURE, (
                 f"{self.holder} presents the towel at the hold pose; "
                 "turning it to the face to unfold from"

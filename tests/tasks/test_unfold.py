@@ -345,6 +345,49 @@ def test_a_hang_the_cell_made_is_unfolded_from_the_view_with_the_likeliest_corne
     assert abs(inferred[1] - best) < 0.01, (inferred, scan)
 
 
+class _FirstCandidates(TaskObserver):
+    """Each inferred step's first candidate, by how many transitions came before it."""
+
+    def __init__(self) -> None:
+        self.transitions = 0
+        self.firsts: dict[int, Candidate] = {}
+
+    def transition(self, transition: Transition) -> None:
+        self.transitions += 1
+
+    def inferred(self, step: StepRecord) -> None:
+        if step.candidates:
+            self.firsts[self.transitions] = step.candidates[0]
+
+
+def test_a_hang_showing_nothing_square_is_scanned_before_a_grasp(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """Seed 0, a clean hang, three regrasps: after a grasp let go, the view offers only
+    vertices that are not square, which seldom lie at a corner. The holder turns the
+    towel through the scan's three views before the free arm grasps anything, and the
+    grasp is planned from the best of them without scanning again."""
+    firsts = _FirstCandidates()
+    outcome, _ = run_scenario(
+        config, planner, seed=0, max_regrasps=3, style="clean", observers=[firsts]
+    )
+    path = _path(outcome)
+    looked = [i for i, t in enumerate(outcome.transitions) if "nothing square" in t.reason]
+    assert looked, path
+    at = looked[0]
+    assert path[at] == ("infer", "capture")
+    reasons = [t.reason for t in outcome.transitions]
+    inferred = next(i for i in range(at + 1, len(path)) if path[i][1] == "infer")
+    onward = [r for r in reasons[at:inferred] if "turning the wrist" in r]
+    assert len(onward) == SCAN_VIEWS - 1, reasons[at:inferred]
+    assert "reach" not in {target for _, target in path[at:inferred]}
+    assert path[inferred + 1] == ("infer", "plan"), path[at:]
+    # Inferred in the state the scan left: its first candidate was no square vertex.
+    first = firsts.firsts[at]
+    assert first.corner_group in (None, "not_square"), first
+    assert not first.handover
+
+
 def test_a_towel_held_at_a_random_point_is_first_taken_by_a_corner(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
