@@ -512,9 +512,9 @@ class UnfoldTask:
     def _nothing_square_first(self) -> bool:
         """Whether the first candidate is a vertex that is not square, or a mapped target,
         with no scan since the last grasp and a grasp left to make. Those lie at a corner
-        next to the held one in about one listing in twenty (``bench targets`` by kind), a
-        square vertex in a quarter, a tip over a layer in most; other views of the same
-        hang show other vertices, and looking costs no grasp."""
+        next to the held one in 1-8% of their listings (``bench targets`` by kind, in the
+        README), a square vertex in 21-28%, a tip over a layer in half or more; other
+        views of the same hang show other vertices, and looking costs no grasp."""
         first = self._candidates[0]
         return (
             self.phase == "unfold"

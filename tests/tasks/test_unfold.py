@@ -382,7 +382,7 @@ def test_a_hang_showing_nothing_square_is_scanned_before_a_grasp(
     assert len(onward) == SCAN_VIEWS - 1, reasons[at:inferred]
     assert "reach" not in {target for _, target in path[at:inferred]}
     assert path[inferred + 1] == ("infer", "plan"), path[at:]
-    # Inferred in the state the scan left: its first candidate was no square vertex.
+    # The step that started the scan: its first candidate was no square vertex.
     first = firsts.firsts[at]
     assert first.corner_group in (None, "not_square"), first
     assert not first.handover
