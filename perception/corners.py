@@ -49,7 +49,13 @@ INSIDE_PX = 3
 SIDE_OVER_DIAGONAL = 1.0 / np.sqrt(2.0)
 """A square towel's side over its diagonal: where its neighbouring corners hang, as a
 fraction of the distance from the grasp point to the opposite corner."""
-GROUPS = ("square_over_cloth", "square_over_background", "not_square")
+SQUARE_OVER_CLOTH, SQUARE_OVER_BACKGROUND, NOT_SQUARE = (
+    "square_over_cloth",
+    "square_over_background",
+    "not_square",
+)
+GROUPS = (SQUARE_OVER_CLOTH, SQUARE_OVER_BACKGROUND, NOT_SQUARE)
+"""The likeliest corners first: a tip over a layer, then other square vertices."""
 
 
 @dataclass(frozen=True)
@@ -73,8 +79,8 @@ class CornerCandidate:
     def group(self) -> str:
         """One of GROUPS, the likeliest corners first."""
         if not self.square:
-            return "not_square"
-        return "square_over_cloth" if self.over_cloth else "square_over_background"
+            return NOT_SQUARE
+        return SQUARE_OVER_CLOTH if self.over_cloth else SQUARE_OVER_BACKGROUND
 
     def rank(self) -> tuple[int, float]:
         """By group, then by how near a side's length from the grasp point it lies."""

@@ -4,7 +4,8 @@ One unfolding step is CAPTURE, INFER, PLAN, REACH, CLOSE, RETREAT, CHECK. A
 grasp believed to be the neighbouring corner then goes SPREAD, STRETCH, VERIFY. A grasp
 on a side short of the corner goes TAUT (that side drawn taut between the
 grippers, so the rest of it hangs free) and VIEW (a frame of it), then
-RELEASE, RETURN and back to CAPTURE as a regrasp. A grasp of the lowest point
+RELEASE, RETURN and back to CAPTURE as a regrasp, or NOT_UNFOLDED once the last
+grasp the regrasp limit allows is let go. A grasp of the lowest point
 (the corner acquisition, or a regrasp when nothing near a corner is reachable)
 goes HANDOVER (the other gripper lets go), RETURN (that arm home) and PRESENT
 (the new holder lifts the towel to the hold pose). When no target is within the

@@ -29,7 +29,7 @@ from unfold_towel.configs.cell import ArmName, CellConfig
 from unfold_towel.errors import HardwareError, PerceptionError, SafetyError, TopologyError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import FloatArray, transform_points, view_axes
-from unfold_towel.perception.corners import CornerCandidate
+from unfold_towel.perception.corners import NOT_SQUARE, SQUARE_OVER_CLOTH, CornerCandidate
 from unfold_towel.perception.motion import moved_fraction, towel_mask
 from unfold_towel.perception.segmentation import BoolImage
 from unfold_towel.robots.interface import Cell, Motion, MotionStatus
@@ -176,6 +176,11 @@ class UnfoldTask:
         self._scan_sign = 1.0
 
     # --- the loop ------------------------------------------------------------------
+
+    @property
+    def _grasps_left(self) -> int:
+        """Grasps the unfolding phase may still make: the first one and max_regrasps."""
+        return self.max_regrasps + 1 - self.grasps
 
     @property
     def _chosen(self) -> Candidate | None:
@@ -470,7 +475,7 @@ class UnfoldTask:
                 else:
                     self._candidates = self._unfold_candidates(step.inference, frame)
                 self._candidates = self._untried_first(self._candidates)
-                if not self._own_hold and self.grasps < self.max_regrasps:
+                if not self._own_hold and self._grasps_left >= 2:
                     # Only with a grasp to spare after it; the others stay behind it, for
                     # a lowest point out of reach. A corner tip over a layer is taken
                     # before it: that is a corner far more often than not.
@@ -486,7 +491,7 @@ class UnfoldTask:
             # point (the opposite corner) and letting go of the held one, the paper's
             # regrasp, hangs the folds at the present grasp point open.
             step.outcome = str(error)
-            if self.grasps > self.max_regrasps:
+            if self._grasps_left <= 0:
                 return State.NOT_UNFOLDED, f"{error}; regrasps used up"
             try:
                 self._candidates = [self._lowest(step)]
@@ -520,9 +525,9 @@ class UnfoldTask:
             self.phase == "unfold"
             and self.strategy is Strategy.TOPOLOGY
             and not first.handover
-            and first.corner_group in (None, "not_square")
+            and first.corner_group in (None, NOT_SQUARE)
             and self._scanned_for != self.grasps
-            and self.grasps <= self.max_regrasps
+            and self._grasps_left > 0
         )
 
     def _tip(self, perceived: Perceived, frame: DepthFrame) -> list[Candidate]:
@@ -532,7 +537,7 @@ class UnfoldTask:
         and taking it saves the grasp the lowest point costs whenever the towel then
         spreads; when it does not, the free gripper keeps the tip as the new corner held,
         as it would the lowest point."""
-        tips = [c for c in perceived.corners[:1] if c.group == "square_over_cloth"]
+        tips = [c for c in perceived.corners[:1] if c.group == SQUARE_OVER_CLOTH]
         holder = self._holder_xyz()
         return [
             replace(candidate, source=f"{candidate.source}, a tip", handover_unless_spread=True)
@@ -612,7 +617,7 @@ class UnfoldTask:
 
     def _plan(self) -> tuple[State, str] | None:
         step = self.steps[-1]
-        if self.phase == "unfold" and self.grasps > self.max_regrasps:
+        if self.phase == "unfold" and self._grasps_left <= 0:
             step.outcome = "regrasps used up"
             return State.NOT_UNFOLDED, f"not unfolded within {self.max_regrasps} regrasps"
         q = self._q_cell()
@@ -662,7 +667,7 @@ class UnfoldTask:
             if not self._start_turn():
                 return State.NOT_UNFOLDED, f"no reachable grasp, and the wrist cannot turn ({last})"
             return State.TURN, f"no target within reach (last: {last}); turning the towel"
-        if self.phase == "unfold" and not tried_lowest and self.regrasps < self.max_regrasps:
+        if self.phase == "unfold" and not tried_lowest and self._grasps_left > 0:
             # Nothing near a corner is reachable: hang the towel from its opposite corner
             # instead, so that what is hidden at the present grasp point hangs open.
             try:
@@ -1099,6 +1104,16 @@ class UnfoldTask:
             self._execute(self.holder, trajectory, "present")
             self._settle_until = -1.0
             return State.PRESENT, f"{self.free} arm home; {self.holder} lifts the towel"
+        if (
+            self._after_return is State.CAPTURE
+            and self.phase == "unfold"
+            and self._grasps_left <= 0
+        ):
+            # The last grasp is let go: a turn and a capture now could only end the same
+            # way, or abort when the turned towel shows too little of itself (seed 1009).
+            return State.NOT_UNFOLDED, (
+                f"not unfolded within {self.max_regrasps} regrasps; the last grasp let go"
+            )
         if (
             self._after_return is State.CAPTURE
             and self.phase == "unfold"

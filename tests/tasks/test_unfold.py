@@ -564,13 +564,20 @@ def test_an_arm_that_stops_midway_aborts_safely(config: CellConfig, planner: Gra
     assert world.holding("left")
 
 
-def test_the_regrasp_limit_ends_the_run_not_unfolded_or_unfolded(
+def test_the_last_grasp_let_go_ends_the_run_not_unfolded_at_once(
     config: CellConfig, planner: GraspPlanner, cell: CellModel
 ) -> None:
+    """Seed 7, no regrasp to spare: the one grasp is spread, turned down and let go, and
+    the run ends as the free arm gets home, with no turn or capture after the release.
+    (A capture there could only end the same way, or abort on a turned towel showing
+    too little of itself, as benchmark seed 1009 did at 11c8ffc.)"""
     outcome, world = run_scenario(config, planner, max_regrasps=0)
-    assert outcome.state in (State.DONE, State.NOT_UNFOLDED)
+    path = _path(outcome)
+    assert outcome.state is State.NOT_UNFOLDED, path
     assert outcome.regrasps == 0
-    assert outcome.exit_code == (0 if outcome.state is State.DONE else 1)
+    assert outcome.exit_code == 1
+    assert path[-2:] == [("release", "return"), ("return", "not_unfolded")], path
+    assert "the last grasp let go" in outcome.reason
     assert world.holding("left")
 
 
