@@ -1104,21 +1104,13 @@ class UnfoldTask:
             self._execute(self.holder, trajectory, "present")
             self._settle_until = -1.0
             return State.PRESENT, f"{self.free} arm home; {self.holder} lifts the towel"
-        if (
-            self._after_return is State.CAPTURE
-            and self.phase == "unfold"
-            and self._grasps_left <= 0
-        ):
-            # The last grasp is let go: a turn and a capture now could only end the same
-            # way, or abort when the turned towel shows too little of itself (seed 1009).
-            return State.NOT_UNFOLDED, (
-                f"not unfolded within {self.max_regrasps} regrasps; the last grasp let go"
-            )
-        if (
-            self._after_return is State.CAPTURE
-            and self.phase == "unfold"
-            and self.strategy is Strategy.TOPOLOGY
-            and self._start_turn()
-        ):
-            return State.TURN, "free arm home; turning the towel to show its other face"
+        if self._after_return is State.CAPTURE and self.phase == "unfold":
+            if self._grasps_left <= 0:
+                # The last grasp is let go: a turn and a capture now could only end the
+                # same way, or abort when the turned towel shows too little of itself.
+                return State.NOT_UNFOLDED, (
+                    f"not unfolded within {self.max_regrasps} regrasps; the last grasp let go"
+                )
+            if self.strategy is Strategy.TOPOLOGY and self._start_turn():
+                return State.TURN, "free arm home; turning the towel to show its other face"
         return self._after_return, "free arm home, cloth settled"

@@ -10,11 +10,10 @@ import pytest
 import unfold_towel.tasks.unfold as unfold_module
 from unfold_towel.arms.errors import PlanningError
 from unfold_towel.arms.grasp_plan import GraspPlanner
-from unfold_towel.arms.model import CellModel
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName, CellConfig, FaultConfig, SimConfig, TaskConfig
 from unfold_towel.frame import DepthFrame
-from unfold_towel.perception.corners import GROUPS
+from unfold_towel.perception.corners import GROUPS, NOT_SQUARE
 from unfold_towel.perception.extent import visible_area_m2
 from unfold_towel.perception.motion import towel_mask
 from unfold_towel.robots.sim.backend import Judgement, SimWorld, sim_cell
@@ -384,7 +383,7 @@ def test_a_hang_showing_nothing_square_is_scanned_before_a_grasp(
     assert path[inferred + 1] == ("infer", "plan"), path[at:]
     # The step that started the scan: its first candidate was no square vertex.
     first = firsts.firsts[at]
-    assert first.corner_group in (None, "not_square"), first
+    assert first.corner_group in (None, NOT_SQUARE), first
     assert not first.handover
 
 
@@ -565,7 +564,7 @@ def test_an_arm_that_stops_midway_aborts_safely(config: CellConfig, planner: Gra
 
 
 def test_the_last_grasp_let_go_ends_the_run_not_unfolded_at_once(
-    config: CellConfig, planner: GraspPlanner, cell: CellModel
+    config: CellConfig, planner: GraspPlanner
 ) -> None:
     """Seed 7, no regrasp to spare: the one grasp is spread, turned down and let go, and
     the run ends as the free arm gets home, with no turn or capture after the release.
