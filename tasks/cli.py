@@ -112,6 +112,15 @@ def _parser() -> argparse.ArgumentParser:
         default="layered",
         help="perception and topology frames: layered (default) or physics",
     )
+    bench.add_argument(
+        "--targets",
+        choices=["own", "true"],
+        default="own",
+        help=(
+            "episodes: own (default) against the baseline, or true: the true neighbouring "
+            "corners as targets (an oracle, ground truth) against the task's own"
+        ),
+    )
     bench.add_argument("--seed", type=int, default=0)
     bench.add_argument("--json", action="store_true", help="print one JSON object on the last line")
     bench.add_argument("--config", type=Path, default=None, dest="bench_config")
@@ -155,7 +164,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "bench":
             return _bench(
-                config_path, args.suite, args.count, args.seed, args.json, args.source, args.jobs
+                config_path,
+                args.suite,
+                args.count,
+                args.seed,
+                args.json,
+                args.source,
+                args.jobs,
+                args.targets,
             )
         if args.command == "features":
             return _features(config_path, args)
@@ -228,6 +244,7 @@ def _bench(
     as_json: bool,
     source: str,
     jobs: int,
+    targets: str = "own",
 ) -> int:
     from unfold_towel.configs.cell import load_cell
 
@@ -245,6 +262,8 @@ def _bench(
         else count
     )
     problem = _frames_usage(source if suite in ("perception", "topology") else None, count)
+    if problem is None and targets != "own" and suite != "episodes":
+        problem = "--targets applies to bench episodes only"
     if problem:
         print(f"unfold-towel: {problem}", file=sys.stderr)
         return EXIT_USAGE
@@ -266,7 +285,7 @@ def _bench(
     elif suite == "episodes":
         from unfold_towel.tasks.episode_bench import run_episode_bench
 
-        result = run_episode_bench(config, count, seed, max(jobs, 1))
+        result = run_episode_bench(config, count, seed, max(jobs, 1), targets)
     elif suite == "spread":
         from unfold_towel.tasks.spread_bench import run_spread_bench
 

@@ -3,7 +3,10 @@
 Each seed is one scenario (towel size, how it hangs, sensor noise); the same
 scenarios run twice in one command, once with the topology strategy and once
 with the baseline (lowest-point regrasping, no topology), so the two columns
-compare like with like. Success is what the simulation says at the end (two
+compare like with like. With ``--targets true`` the topology strategy is given the
+true neighbouring corners as its targets (``true_targets``, an oracle) and is
+compared with its own targets on the same scenarios instead: what it still loses
+is lost after the target. Success is what the simulation says at the end (two
 neighbouring corners held, spread, the towel hanging open below them), never
 what the robot believes; how often the robot's belief was wrong is reported
 beside it, and how often the right corners were held with the towel not open.
@@ -32,6 +35,7 @@ from unfold_towel.tasks.grasp_tally import (
     summarise_grasps,
 )
 from unfold_towel.tasks.states import State
+from unfold_towel.tasks.true_targets import TrueCorners
 from unfold_towel.tasks.unfold import Strategy, UnfoldTask
 
 
@@ -73,20 +77,34 @@ def planner_for(config: CellConfig) -> GraspPlanner:
     return _PLANNERS[key]
 
 
-def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
+TRUE_TARGETS = "topology, true targets"
+"""The strategy label of an episode given the true corners (``true_targets``)."""
+
+
+def run_episode(
+    config: CellConfig, seed: int, strategy: Strategy, true_targets: bool = False
+) -> Episode:
     planner = planner_for(config)
     model = planner.cell
     started = time.perf_counter()
     _, q = planner.holding_configuration()
     world = SimWorld(config, model, q, seed)
     tally = GraspTally(world)
-    task = UnfoldTask(config, model, planner, sim_cell(world), strategy=strategy, observers=[tally])
+    task = UnfoldTask(
+        config,
+        model,
+        planner,
+        sim_cell(world),
+        strategy=strategy,
+        observers=[tally],
+        targets=TrueCorners(world) if true_targets else None,
+    )
     tally.task = task
     outcome = task.run()
     judgement = world.judge()
     return Episode(
         seed=seed,
-        strategy=strategy.value,
+        strategy=TRUE_TARGETS if true_targets else strategy.value,
         result=outcome.state.value,
         unfolded=judgement.unfolded,
         neighbours_held=judgement.neighbours_held,
@@ -102,7 +120,7 @@ def run_episode(config: CellConfig, seed: int, strategy: Strategy) -> Episode:
     )
 
 
-_Job = tuple[CellConfig, int, Strategy]
+_Job = tuple[CellConfig, int, Strategy, bool]
 
 
 def _run(job: _Job) -> Episode:
@@ -111,10 +129,10 @@ def _run(job: _Job) -> Episode:
     try:
         return run_episode(*job)
     except Exception as error:  # reported per episode, with its message
-        _, seed, strategy = job
+        _, seed, strategy, true_targets = job
         return Episode(
             seed=seed,
-            strategy=strategy.value,
+            strategy=TRUE_TARGETS if true_targets else strategy.value,
             result="error",
             unfolded=False,
             neighbours_held=False,
@@ -165,8 +183,18 @@ def _near_miss(episode: Episode) -> bool:
     )
 
 
-def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) -> dict[str, Any]:
-    work = [(config, s, strategy) for strategy in Strategy for s in range(seed, seed + count)]
+def run_episode_bench(
+    config: CellConfig, count: int, seed: int, jobs: int = 1, targets: str = "own"
+) -> dict[str, Any]:
+    """``targets`` "own" compares the topology strategy with the baseline; "true" gives it
+    the true corners and compares that with its own targets (under ``own_targets``)."""
+    seeds = range(seed, seed + count)
+    if targets == "true":
+        work = [(config, s, Strategy.TOPOLOGY, given) for given in (True, False) for s in seeds]
+        first, other, key = TRUE_TARGETS, Strategy.TOPOLOGY.value, "own_targets"
+    else:
+        work = [(config, s, strategy, False) for strategy in Strategy for s in seeds]
+        first, other, key = Strategy.TOPOLOGY.value, Strategy.LOWEST_POINT.value, "baseline"
     episodes: list[Episode] = []
     with ProcessPoolExecutor(jobs) as pool:
         for episode in pool.map(_run, work):
@@ -180,14 +208,15 @@ def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) 
                 file=sys.stderr,
                 flush=True,
             )
-    ours = [e for e in episodes if e.strategy == Strategy.TOPOLOGY.value]
-    baseline = [e for e in episodes if e.strategy == Strategy.LOWEST_POINT.value]
+    ours = [e for e in episodes if e.strategy == first]
+    baseline = [e for e in episodes if e.strategy == other]
     return {
         "episodes": count,
         "seed": seed,
         "max_regrasps": config.task.max_regrasps,
+        "targets": targets,
         **summarise(ours),
-        "baseline": summarise(baseline),
+        key: summarise(baseline),
         "per_seed": [
             {
                 "seed": a.seed,
@@ -202,9 +231,9 @@ def run_episode_bench(config: CellConfig, count: int, seed: int, jobs: int = 1) 
                     for arm, d in a.corner_distance_m.items()
                 },
                 "grasps": [asdict(g) for g in a.grasps],
-                "baseline": b.result,
-                "baseline_unfolded": b.unfolded,
-                "baseline_reason": b.reason,
+                key: b.result,
+                f"{key}_unfolded": b.unfolded,
+                f"{key}_reason": b.reason,
             }
             for a, b in zip(ours, baseline, strict=True)
         ],

@@ -112,10 +112,13 @@ class GraspTally(TaskObserver):
 
 
 def target_kind(candidate: Candidate | None) -> str:
-    """A corner in view by its group (``perception.corners.GROUPS``), else "lowest_point"
-    or "mapped" (a target topology placed on the unfolded towel)."""
+    """A corner in view by its group (``perception.corners.GROUPS``), else "lowest_point",
+    "true_corner" (``true_targets``) or "mapped" (a target topology placed on the
+    unfolded towel)."""
     if candidate is None:
         return ""
+    if candidate.source.startswith("true corner"):
+        return "true_corner"
     if candidate.corner_group is not None:
         return candidate.corner_group
     return "lowest_point" if candidate.source.startswith("lowest point") else "mapped"

@@ -17,6 +17,7 @@ from collections.abc import Callable, Sequence
 from contextlib import suppress
 from dataclasses import replace
 from enum import Enum
+from typing import Protocol
 
 import numpy as np
 from unfold_towel.arms.carry import plan_carry
@@ -90,6 +91,16 @@ SCAN_VIEWS = 3
 EXIT_UNFOLDED, EXIT_NOT_UNFOLDED, EXIT_FAULT = 0, 1, 3
 
 
+class TargetSource(Protocol):
+    """Where to grasp in an unfolding step, put before the task's own candidates: for a
+    benchmark that measures what the chain after the target loses (``bench episodes
+    --targets true`` gives it the true corners). A cell has none: its targets are its own."""
+
+    def targets(self, holder: ArmName, own_hold: bool, hang_m: float | None) -> list[Candidate]:
+        """Empty when the source has nothing to say: the task's own targets are used."""
+        ...
+
+
 class UnfoldTask:
     def __init__(
         self,
@@ -101,8 +112,10 @@ class UnfoldTask:
         observers: Sequence[TaskObserver] = (),
         strategy: Strategy = Strategy.TOPOLOGY,
         dry_run: bool = False,
+        targets: TargetSource | None = None,
     ) -> None:
         self.strategy = strategy
+        self.target_source = targets
         self.dry_run = dry_run
         """The cell only pretends to move (:mod:`unfold_towel.robots.dry`): the run ends
         PLANNED at the first capture after a command, which could not show its effect."""
@@ -447,6 +460,25 @@ class UnfoldTask:
         return retry, f"{why}; retrying the capture after {self.task.settle_s:.1f} s"
 
     def _infer(self) -> tuple[State, str] | None:
+        result = self._infer_own()
+        source = self.target_source
+        if (
+            source is None
+            or self.phase != "unfold"
+            or result is None
+            or result[0] is not State.PLAN
+        ):
+            return result
+        given = source.targets(self.holder, self._own_hold, self._hang_m)
+        if not given:
+            return result
+        # The source's targets stand for the corner itself: a lowest point to hand the
+        # hold over at would only come in their way.
+        self._candidates = given + [c for c in self._candidates if not c.handover]
+        self.steps[-1].candidates = list(self._candidates)
+        return State.PLAN, f"{len(given)} given targets, then {result[1]}"
+
+    def _infer_own(self) -> tuple[State, str] | None:
         step = self.steps[-1]
         assert step.frame is not None
         frame = step.frame
