@@ -63,6 +63,11 @@ def test_bench_arms_prints_json_last(capsys: pytest.CaptureFixture[str]) -> None
     assert result["collisions"] == 0
 
 
+def test_targets_only_for_the_episode_bench(capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["bench", "arms", "--count", "3", "--targets", "true"]) == 2
+    assert "--targets applies to bench episodes only" in capsys.readouterr().err
+
+
 def test_simulate_writes_frames_that_read_back(tmp_path: Path) -> None:
     from unfold_towel.robots.sim.dataset import read_frame
 

@@ -152,3 +152,27 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
         tip["opened_corner_with_another_sheet"],
     ) == (1, 1, 0)
     assert tally["by_target"]["lowest_point"]["handovers"] == 1
+
+
+def test_true_targets_run_against_the_strategy_s_own(config: CellConfig) -> None:
+    small = config.model_copy(
+        update={
+            "sim": SimConfig(towel_size_m=(0.5, 0.4), towel_spacing_m=0.05, style="clean"),
+            "task": TaskConfig(settle_s=1.0, max_regrasps=1),
+        }
+    )
+    result = run_episode_bench(small, count=1, seed=7, targets="true")
+    assert result["targets"] == "true"
+    assert "baseline" not in result
+    assert "error" not in result["results"]
+    assert "error" not in result["own_targets"]["results"]
+    (row,) = result["per_seed"]
+    assert {"own_targets", "own_targets_unfolded", "own_targets_reason"} <= set(row)
+    # A clean hang is held by its corner throughout: every grasp aims at a true corner,
+    # at its vertex, and none hands the hold over.
+    assert row["grasps"], row
+    for grasp in row["grasps"]:
+        assert grasp["target"] == "true_corner", row["grasps"]
+        assert grasp["aimed_m"] is not None, row["grasps"]
+        assert grasp["aimed_m"] < 0.03, row["grasps"]
+    assert "true_corner" not in result["own_targets"]["grasps"]["by_target"]
