@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
-from unfold_towel.configs.cell import CellConfig, SimConfig, TaskConfig
+from unfold_towel.configs.cell import ArmName, CellConfig, SimConfig, TaskConfig
 from unfold_towel.robots.sim.backend import SimWorld
 from unfold_towel.robots.sim.truth import CORNER_NAMES
 from unfold_towel.tasks.episode_bench import planner_for
@@ -28,7 +28,7 @@ def test_the_neighbouring_corners_in_view_first_at_their_vertices(config: CellCo
     world = SimWorld(small, planner.cell, q, 3)
     source = TrueCorners(world)
     holder = small.hold.arm
-    free = "right" if holder == "left" else "left"
+    free: ArmName = "right" if holder == "left" else "left"
     given = source.targets(holder, own_hold=False, hang_m=0.64)
     assert len(given) == 2
     seen = world.corners_seen()
