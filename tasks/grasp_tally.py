@@ -18,6 +18,7 @@ from typing import Any
 
 from unfold_towel.frame import DepthFrame
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, neighbouring
+from unfold_towel.tasks import true_targets
 from unfold_towel.tasks.observe import TaskObserver
 from unfold_towel.tasks.records import Candidate, StepRecord
 from unfold_towel.tasks.states import State, Transition
@@ -117,7 +118,7 @@ def target_kind(candidate: Candidate | None) -> str:
     unfolded towel)."""
     if candidate is None:
         return ""
-    if candidate.source.startswith("true corner"):
+    if candidate.source.startswith(true_targets.SOURCE):
         return "true_corner"
     if candidate.corner_group is not None:
         return candidate.corner_group

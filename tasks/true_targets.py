@@ -18,11 +18,15 @@ from unfold_towel.robots.sim.truth import CORNER_NAMES
 from unfold_towel.tasks.records import Candidate
 from unfold_towel.tasks.spread import shortest_side
 
+SOURCE = "true corner"
+"""How the oracle's candidates' ``source`` begins: the grasp tally counts them apart."""
+
 
 class TrueCorners:
-    """The two corners next to the one the holder pinches, each at its cloth vertex, the
-    one in the camera's view first. Nothing when the holder pinches no corner: then no
-    corner neighbours it, and the task goes by its own targets.
+    """The two corners next to the one the holder pinches, each at its cloth vertex (the
+    ground truth's corner position), the one in the camera's view first. Nothing when
+    the holder pinches no corner: then no corner neighbours it, and the task goes by its
+    own targets.
 
     The side and its shortest bound are the task's own estimates from the hang, as for
     a corner in view: the oracle says where the corner is, not how big the towel is.
@@ -43,21 +47,15 @@ class TrueCorners:
         side = shortest = None
         if hang_m is not None:
             side, shortest = hang_m / np.sqrt(2.0), shortest_side(hang_m)
-        vertices = self.world.cloth.vertices()
-        out = []
-        for j in neighbours:
-            corner_ab = np.asarray(seen[j].towel_ab)
-            vertex = int(np.argmin(np.linalg.norm(self.world.towel_ab - corner_ab, axis=1)))
-            out.append(
-                Candidate(
-                    vertices[vertex].copy(),
-                    0.0,
-                    side,
-                    None,
-                    f"true corner {CORNER_NAMES[j]} "
-                    f"({'in view' if seen[j].visible else 'hidden'}), an oracle",
-                    shortest,
-                    handover_unless_spread=not own_hold,
-                )
+        return [
+            Candidate(
+                np.array(seen[j].position_in_base),
+                0.0,
+                side,
+                None,
+                f"{SOURCE} {CORNER_NAMES[j]} ({'in view' if seen[j].visible else 'hidden'})",
+                shortest,
+                handover_unless_spread=not own_hold,
             )
-        return out
+            for j in neighbours
+        ]
