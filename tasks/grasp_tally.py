@@ -7,7 +7,8 @@ records split the per-grasp odds into their factors: did the free gripper take
 a corner next to the held one, did it take that corner alone or with a layer
 of cloth lying behind it (a corner that is a tip over a layer is the likeliest
 corner perception names, and fingers reaching it from behind pass through
-that layer), and did the towel then hang open. The pipeline never sees them.
+that layer), did the holder pinch a second sheet with its own corner (then no
+grasp opens the towel), and did the towel then hang open. The pipeline never sees them.
 """
 
 from __future__ import annotations
@@ -36,6 +37,9 @@ class GraspTruth:
     """The free gripper pinches a corner next to the one the holder pinches."""
     sheets: int
     """Separate sheets of cloth the free gripper pinches (see ``Judgement.sheets_held``)."""
+    holder_sheets: int
+    """The same for the holder: a second sheet pinched with the held corner keeps the
+    towel from opening whatever the free gripper takes."""
     target: str
     """What the task aimed at (``target_kind``)."""
     checked: str = ""
@@ -84,6 +88,7 @@ class GraspTally(TaskObserver):
                 GraspTruth(
                     neighbouring(free, holder),
                     judgement.sheets_held[task.free],
+                    judgement.sheets_held[task.holder],
                     target_kind(task.steps[-1].target),
                     aimed_m=self._aimed_m,
                     caught_m=self.world.from_neighbours_m(
@@ -143,6 +148,7 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, Any]:
     at_corner = [g for g in for_corner if g.at_corner]
     alone = [g for g in at_corner if g.sheets == 1]
     more = [g for g in at_corner if g.sheets > 1]
+    both_alone = [g for g in alone if g.holder_sheets == 1]
     aimed = [g for g in for_corner if g.aimed_m is not None and g.aimed_m <= NEIGHBOUR_WITHIN_M]
     return {
         "made": len(grasps),
@@ -153,6 +159,9 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, Any]:
         "corner_with_another_sheet": len(more),
         "opened_corner_alone": sum(bool(g.opened) for g in alone),
         "opened_corner_with_another_sheet": sum(bool(g.opened) for g in more),
+        "holder_with_another_sheet": sum(g.holder_sheets > 1 for g in for_corner),
+        "both_corners_alone": len(both_alone),
+        "opened_both_corners_alone": sum(bool(g.opened) for g in both_alone),
         "opened_elsewhere": sum(bool(g.opened) for g in for_corner if not g.at_corner),
         "opened_turned_down": sum(bool(g.opened) and g.believed is False for g in for_corner),
         "opened_turned_down_by": dict(
@@ -182,6 +191,7 @@ def describe_grasps(grasps: tuple[GraspTruth, ...]) -> str:
         f"{plural(counts['made'], 'grasp')} ({plural(counts['handovers'], 'handover')}, "
         f"{counts['at_a_neighbouring_corner']} at a corner, "
         f"{counts['corner_with_another_sheet']} of them with another sheet, "
+        f"{counts['holder_with_another_sheet']} with another sheet at the holder, "
         f"{counts['opened_corner_alone'] + counts['opened_corner_with_another_sheet']} opened, "
         f"{counts['opened_turned_down']} of all opened turned down by the check"
         f"{_by_test(counts['opened_turned_down_by'])}, "

@@ -41,7 +41,7 @@ def test_bench_runs_both_strategies_on_the_same_seeds(
     assert tally["handovers"] + tally["for_a_corner"] == tally["made"]
     at_corner = tally["corner_alone"] + tally["corner_with_another_sheet"]
     assert tally["at_a_neighbouring_corner"] == at_corner == sum(g["at_corner"] for g in grasps)
-    assert all(g["sheets"] >= 1 and g["checked"] for g in grasps)
+    assert all(g["sheets"] >= 1 and g["holder_sheets"] >= 1 and g["checked"] for g in grasps)
     kinds = {*GROUPS, "lowest_point", "mapped"}
     assert all(g["target"] in kinds for g in grasps), grasps
     assert sum(t["made"] for t in tally["by_target"].values()) == tally["made"]
@@ -109,15 +109,16 @@ def test_a_false_done_a_few_centimetres_from_a_corner_counts_as_a_near_miss() ->
 
 def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_caught() -> None:
     grasps = [
-        GraspTruth(False, 1, "lowest_point", checked="handover"),
-        GraspTruth(True, 2, "square_over_cloth", "spread", False, aimed_m=0.02, caught_m=0.0),
+        GraspTruth(False, 1, 1, "lowest_point", checked="handover"),
+        GraspTruth(True, 2, 1, "square_over_cloth", "spread", False, aimed_m=0.02, caught_m=0.0),
         GraspTruth(
-            True, 1, "square_over_background", "spread", True, True, aimed_m=0.0, caught_m=0.03
+            True, 1, 1, "square_over_background", "spread", True, True, aimed_m=0.0, caught_m=0.03
         ),
         # Aimed at the corner, caught 8 cm off it: a near miss made in the reach.
-        GraspTruth(False, 1, "not_square", checked="taut", aimed_m=0.04, caught_m=0.08),
+        GraspTruth(False, 1, 1, "not_square", checked="taut", aimed_m=0.04, caught_m=0.08),
         GraspTruth(
             False,
+            1,
             1,
             "mapped",
             "spread",
@@ -127,20 +128,25 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
             aimed_m=0.3,
             caught_m=0.28,
         ),
+        # The free gripper took its corner alone, but the holder pinched a fold with its
+        # own: that towel cannot open, and the tally keeps it apart.
+        GraspTruth(True, 1, 2, "square_over_cloth", "spread", False, False, aimed_m=0.0),
     ]
     tally = summarise_grasps(grasps)
     line = describe_grasps(tuple(grasps))
-    assert line.startswith("5 grasps (1 handover, 2 at a corner"), line
-    assert line.endswith("3 aimed at a corner, 1 near miss)"), line
+    assert line.startswith("6 grasps (1 handover, 3 at a corner"), line
+    assert line.endswith("4 aimed at a corner, 1 near miss)"), line
     assert "1 of all opened turned down by the check (step 1, uneven 1)," in line, line
     assert (tally["aimed_at_a_neighbouring_corner"], tally["aimed_there_caught_elsewhere"]) == (
-        3,
+        4,
         1,
     )
     assert tally["near_misses"] == 1
-    assert (tally["made"], tally["handovers"], tally["for_a_corner"]) == (5, 1, 4)
-    assert tally["at_a_neighbouring_corner"] == 2
-    assert (tally["corner_alone"], tally["corner_with_another_sheet"]) == (1, 1)
+    assert (tally["made"], tally["handovers"], tally["for_a_corner"]) == (6, 1, 5)
+    assert tally["at_a_neighbouring_corner"] == 3
+    assert (tally["corner_alone"], tally["corner_with_another_sheet"]) == (2, 1)
+    assert tally["holder_with_another_sheet"] == 1
+    assert (tally["both_corners_alone"], tally["opened_both_corners_alone"]) == (1, 1)
     assert (tally["opened_corner_alone"], tally["opened_corner_with_another_sheet"]) == (1, 0)
     assert tally["opened_elsewhere"] == 1
     assert tally["opened_turned_down"] == 1  # the check missed the mapped grasp's spread
@@ -150,7 +156,7 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
         tip["made"],
         tip["corner_with_another_sheet"],
         tip["opened_corner_with_another_sheet"],
-    ) == (1, 1, 0)
+    ) == (2, 1, 0)
     assert tally["by_target"]["lowest_point"]["handovers"] == 1
 
 
