@@ -17,6 +17,7 @@ from collections import Counter
 from dataclasses import dataclass
 from typing import Any
 
+import numpy as np
 from unfold_towel.frame import DepthFrame
 from unfold_towel.robots.sim.backend import NEIGHBOUR_WITHIN_M, SimWorld, neighbouring
 from unfold_towel.tasks import true_targets
@@ -52,6 +53,11 @@ class GraspTruth:
     """The spread check found the towel unfolded. None when no spread check followed."""
     failed: tuple[str, ...] = ()
     """The tests of the spread check that turned it down (``SpreadCheck.failed``)."""
+    cloth_in_arms: int | None = None
+    """Cloth vertices inside the arms' collision envelopes when the spread check took its
+    frame (None: no check). The simulated cloth does not collide with the arms, so it
+    can hang through a link where real cloth would drape over it; the check leaves out
+    points near the arms as the robot's own, and with them that cloth."""
     aimed_m: float | None = None
     """On the unfolded towel, from the cloth nearest the target, when it was planned, to
     the nearest corner next to the held one (None: the holder held no corner)."""
@@ -115,6 +121,13 @@ class GraspTally(TaskObserver):
             return
         if self.grasps[-1].opened is None:
             self.grasps[-1].opened = self.world.judge().unfolded
+            self.grasps[-1].cloth_in_arms = cloth_in_arms(self.world)
+
+
+def cloth_in_arms(world: SimWorld) -> int:
+    """How many cloth vertices lie inside the arms' collision envelopes now."""
+    inside = world.cell.arm_distance(world.q, world.cloth.vertices()) <= 0.0
+    return int(np.count_nonzero(inside))
 
 
 def target_kind(candidate: Candidate | None) -> str:
@@ -174,6 +187,10 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, Any]:
                 ).items()
             )
         ),
+        "opened_turned_down_with_cloth_in_arms": sum(
+            bool(g.opened) and g.believed is False and bool(g.cloth_in_arms) for g in for_corner
+        ),
+        "checked_with_cloth_in_arms": sum(bool(g.cloth_in_arms) for g in for_corner),
         "aimed_at_a_neighbouring_corner": len(aimed),
         "aimed_there_caught_elsewhere": sum(not g.at_corner for g in aimed),
         "near_misses": sum(
@@ -195,6 +212,7 @@ def describe_grasps(grasps: tuple[GraspTruth, ...]) -> str:
         f"{counts['opened_corner_alone'] + counts['opened_corner_with_another_sheet']} opened, "
         f"{counts['opened_turned_down']} of all opened turned down by the check"
         f"{_by_test(counts['opened_turned_down_by'])}, "
+        f"{counts['checked_with_cloth_in_arms']} checked with cloth through an arm, "
         f"{counts['aimed_at_a_neighbouring_corner']} aimed at a corner, "
         f"{plural(counts['near_misses'], 'near miss')})"
     )

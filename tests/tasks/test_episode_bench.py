@@ -5,10 +5,18 @@ from __future__ import annotations
 import statistics
 
 import pytest
+from unfold_towel.arms.model import CellModel
 from unfold_towel.configs.cell import CellConfig, SimConfig, TaskConfig
+from unfold_towel.geometry import JointConfiguration
 from unfold_towel.perception.corners import GROUPS
+from unfold_towel.robots.sim.backend import SimWorld
 from unfold_towel.tasks.episode_bench import Episode, run_episode_bench, summarise
-from unfold_towel.tasks.grasp_tally import GraspTruth, describe_grasps, summarise_grasps
+from unfold_towel.tasks.grasp_tally import (
+    GraspTruth,
+    cloth_in_arms,
+    describe_grasps,
+    summarise_grasps,
+)
 
 
 def test_bench_runs_both_strategies_on_the_same_seeds(
@@ -58,6 +66,7 @@ def test_bench_runs_both_strategies_on_the_same_seeds(
     # A spread check both judged and gave its verdict; the task's own belief ends an
     # episode at once, so only an episode's last grasp can be believed.
     assert all((g["opened"] is None) == (g["believed"] is None) for g in grasps)
+    assert all((g["opened"] is None) == (g["cloth_in_arms"] is None) for g in grasps)
     for row in result["per_seed"]:
         believed = [g["believed"] for g in row["grasps"]]
         assert not any(believed[:-1])
@@ -127,16 +136,20 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
             failed=("uneven", "step"),
             aimed_m=0.3,
             caught_m=0.28,
+            cloth_in_arms=18,
         ),
         # The free gripper took its corner alone, but the holder pinched a fold with its
         # own: that towel cannot open, and the tally keeps it apart.
-        GraspTruth(True, 1, 2, "square_over_cloth", "spread", False, False, aimed_m=0.0),
+        GraspTruth(
+            True, 1, 2, "square_over_cloth", "spread", False, False, aimed_m=0.0, cloth_in_arms=3
+        ),
     ]
     tally = summarise_grasps(grasps)
     line = describe_grasps(tuple(grasps))
     assert line.startswith("6 grasps (1 handover, 3 at a corner"), line
     assert line.endswith("4 aimed at a corner, 1 near miss)"), line
     assert "1 of all opened turned down by the check (step 1, uneven 1)," in line, line
+    assert " 2 checked with cloth through an arm," in line, line
     assert (tally["aimed_at_a_neighbouring_corner"], tally["aimed_there_caught_elsewhere"]) == (
         4,
         1,
@@ -147,6 +160,9 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
     assert (tally["corner_alone"], tally["corner_with_another_sheet"]) == (2, 1)
     assert tally["holder_with_another_sheet"] == 1
     assert (tally["both_corners_alone"], tally["opened_both_corners_alone"]) == (1, 1)
+    assert tally["checked_with_cloth_in_arms"] == 2
+    # The mapped grasp's open towel hung through an arm; the other towel was shut.
+    assert tally["opened_turned_down_with_cloth_in_arms"] == 1
     assert (tally["opened_corner_alone"], tally["opened_corner_with_another_sheet"]) == (1, 0)
     assert tally["opened_elsewhere"] == 1
     assert tally["opened_turned_down"] == 1  # the check missed the mapped grasp's spread
@@ -158,6 +174,25 @@ def test_the_grasp_tally_sets_handovers_aside_and_splits_corners_by_the_sheets_c
         tip["opened_corner_with_another_sheet"],
     ) == (2, 1, 0)
     assert tally["by_target"]["lowest_point"]["handovers"] == 1
+
+
+def test_cloth_hanging_through_an_arm_is_counted(
+    config: CellConfig, cell: CellModel, q_hold: JointConfiguration
+) -> None:
+    """The simulated cloth passes through links it would drape over on a real cell: the
+    tally counts the vertices inside them, at the flange where the wrist's envelope is."""
+    small = config.model_copy(
+        update={"sim": SimConfig(towel_size_m=(0.5, 0.4), towel_spacing_m=0.05, style="clean")}
+    )
+    world = SimWorld(small, cell, q_hold, seed=7)
+    before = cloth_in_arms(world)
+    vertices = world.cloth.vertices().copy()
+    lowest = int(vertices[:, 2].argmin())  # the towel's bottom: nowhere near an arm
+    assert cell.arm_distance(world.q, vertices[lowest : lowest + 1])[0] > 0.0
+    for arm in small.arms:
+        vertices[lowest] = cell.frame_pose(world.q, small.arms[arm].flange_link)[:3, 3]
+        world.cloth.set_vertices(vertices)
+        assert cloth_in_arms(world) == before + 1
 
 
 def test_true_targets_run_against_the_strategy_s_own(config: CellConfig) -> None:
