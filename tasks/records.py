@@ -36,8 +36,7 @@ class Candidate:
     handover_unless_spread: bool = False
     """A corner taken from a hold the cell was handed: if the spread fails, the fault is
     likelier in that hold (cloth pinched in with it) than in the corner, so the other
-    gripper lets go rather than this one; unless the spread hangs bunched up
-    (``spread.bunched``), which says the corner came with a second sheet."""
+    gripper lets go rather than this one."""
     corner_group: str | None = None
     """For a corner in view, perception's group for it (``perception.corners.GROUPS``)."""
 

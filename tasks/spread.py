@@ -423,18 +423,6 @@ def fold_only_at_holder(check: SpreadCheck) -> bool:
     )
 
 
-def bunched(check: SpreadCheck) -> bool:
-    """The towel hangs too little below the grippers, or spans too little of its hang:
-    cloth is bunched up between them. Spread from a handed hold just after the free
-    gripper took a corner tip, that is most often a second sheet caught with the tip,
-    and handing that gripper the hold would keep the sheet in every later spread. On
-    ``bench episodes --targets true`` at 4b88afb (development seeds 3400-3419, the
-    grasps at true corners from a handed hold), the first spread said so after 3 of the
-    4 tips taken with a second sheet and after 1 of the 12 taken alone; both corners
-    held alone, the towel opened 12 times in 12, the holder with a second sheet 3 in 23."""
-    return "shallow" in check.failed or "short" in check.failed
-
-
 def check_spread(
     frame: DepthFrame,
     holder_tcp: HomogeneousMatrix,

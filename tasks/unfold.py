@@ -44,7 +44,6 @@ from unfold_towel.tasks.scan import ScanView, scan_view
 from unfold_towel.tasks.spread import (
     STRETCH_FRACTIONS,
     TautWatch,
-    bunched,
     check_spread,
     fold_only_at_holder,
     plan_holder_stretch,
@@ -1082,9 +1081,7 @@ class UnfoldTask:
         why = None
         if fold_only_at_holder(check):
             why = f"a fold hangs from the {self.holder} gripper"
-        elif (
-            self._chosen is not None and self._chosen.handover_unless_spread and not bunched(check)
-        ):
+        elif self._chosen is not None and self._chosen.handover_unless_spread:
             why = f"the {self.free} gripper holds a corner tip, the {self.holder} a handed hold"
         if why is not None:
             self._grip(self.holder, close=False)

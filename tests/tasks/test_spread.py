@@ -16,7 +16,6 @@ from unfold_towel.geometry import JointConfiguration
 from unfold_towel.robots.sim.sensor_noise import apply_sensor_model
 from unfold_towel.tasks.spread import (
     FOLD_M,
-    bunched,
     check_spread,
     fold_only_at_holder,
     plan_spread,
@@ -114,24 +113,6 @@ def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
     check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
     assert check.spread, check.reason
     assert check.failed == ()
-
-
-def test_a_towel_hanging_half_as_deep_as_its_hang_asks_is_bunched(config: CellConfig) -> None:
-    """Spread by its corners, a 0.4 x 0.3 m sheet spans its 0.5 m hang; with a second
-    sheet caught in a grip it hangs folded up, half as deep, and spans far less. That
-    hold is kept from being handed over; a sheet spread level but stepped is not
-    bunched: then the fault may be in either hold."""
-    tcps = (_tcp(0.2), _tcp(-0.2))
-    open_ = check_spread(_hanging_sheet(config, 0.4, 0.3), *tcps, True, 0.4, config.table, 0.5)
-    folded = check_spread(_hanging_sheet(config, 0.4, 0.12), *tcps, True, 0.4, config.table, 0.5)
-    stepped = check_spread(
-        _hanging_sheet(config, 0.4, 0.3, bottom_step_m=0.1), *tcps, True, 0.4, config.table, 0.5
-    )
-    assert not bunched(open_), open_.reason
-    assert bunched(folded), folded.reason
-    assert not folded.spread
-    assert not stepped.spread
-    assert not bunched(stepped), stepped.reason
 
 
 def test_the_holders_body_beside_its_tcp_is_not_the_towels_top(config: CellConfig) -> None:
