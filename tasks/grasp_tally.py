@@ -162,6 +162,7 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, Any]:
     alone = [g for g in at_corner if g.sheets == 1]
     more = [g for g in at_corner if g.sheets > 1]
     both_alone = [g for g in alone if g.holder_sheets == 1]
+    turned_down = [g for g in for_corner if g.opened and g.believed is False]
     aimed = [g for g in for_corner if g.aimed_m is not None and g.aimed_m <= NEIGHBOUR_WITHIN_M]
     return {
         "made": len(grasps),
@@ -176,20 +177,11 @@ def _counts(grasps: list[GraspTruth]) -> dict[str, Any]:
         "both_corners_alone": len(both_alone),
         "opened_both_corners_alone": sum(bool(g.opened) for g in both_alone),
         "opened_elsewhere": sum(bool(g.opened) for g in for_corner if not g.at_corner),
-        "opened_turned_down": sum(bool(g.opened) and g.believed is False for g in for_corner),
+        "opened_turned_down": len(turned_down),
         "opened_turned_down_by": dict(
-            sorted(
-                Counter(
-                    test
-                    for g in for_corner
-                    if g.opened and g.believed is False
-                    for test in g.failed
-                ).items()
-            )
+            sorted(Counter(test for g in turned_down for test in g.failed).items())
         ),
-        "opened_turned_down_with_cloth_in_arms": sum(
-            bool(g.opened) and g.believed is False and bool(g.cloth_in_arms) for g in for_corner
-        ),
+        "opened_turned_down_with_cloth_in_arms": sum(bool(g.cloth_in_arms) for g in turned_down),
         "checked_with_cloth_in_arms": sum(bool(g.cloth_in_arms) for g in for_corner),
         "aimed_at_a_neighbouring_corner": len(aimed),
         "aimed_there_caught_elsewhere": sum(not g.at_corner for g in aimed),
