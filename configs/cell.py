@@ -92,6 +92,11 @@ class GripperConfig(_Strict):
     finger_size_m: tuple[PositiveFloat, PositiveFloat] = (0.02, 0.015)
     body_size_m: tuple[PositiveFloat, PositiveFloat, PositiveFloat] = (0.08, 0.14, 0.11)
     pinch_radius_m: PositiveFloat = 0.012
+    one_layer_gap_m: PositiveFloat = 0.0035
+    """Closed on cloth, the gap the fingers report is the cloth's thickness: up to this,
+    one layer; wider, more (a second sheet pinched with a corner, or a fold). Set it
+    between the gaps the cell's gripper reports closed on one and on two layers of its
+    towels: a terry layer squeezed by a 2F-85 reads about 2 mm, two about 4."""
 
 
 class ArmConfig(_Strict):
@@ -335,6 +340,10 @@ class RobotiqDevice(_Strict):
     speed: int = Field(default=255, ge=0, le=255)
     force: int = Field(default=100, ge=0, le=255)
     connect_timeout_s: PositiveFloat = 3.0
+    stroke_m: PositiveFloat = 0.085
+    """The finger gap fully open (POS 0)."""
+    touching_count: int = Field(default=230, gt=0, le=255)
+    """POS read with the fingertips touching: close on nothing and read it."""
 
 
 class CameraDevice(_Strict):

@@ -41,6 +41,9 @@ arms:
       max_opening_m: 0.085
       finger_length_m: 0.045
       body_size_m: [0.08, 0.14, 0.11]
+      # Closed on cloth, a wider finger gap than this holds more than one layer. Measure
+      # it on the cell's towels: close on one layer and on two, and take the middle.
+      one_layer_gap_m: 0.0035
   right:
     model: right
     base_link: right_base_link
@@ -58,6 +61,7 @@ arms:
       max_opening_m: 0.085
       finger_length_m: 0.045
       body_size_m: [0.08, 0.14, 0.11]
+      one_layer_gap_m: 0.0035
 
 camera:
   frame_id: camera_depth_optical_frame
@@ -111,7 +115,8 @@ devices:
   arms:
     left:  {host: 192.168.1.101, frequency_hz: 500.0, lookahead_s: 0.1, gain: 300.0}
     right: {host: 192.168.1.102, frequency_hz: 500.0, lookahead_s: 0.1, gain: 300.0}
-  # The Robotiq URCap's socket on each arm's controller.
+  # The Robotiq URCap's socket on each arm's controller. The finger gap is read from
+  # POS: stroke_m (0.085) at 0, none at touching_count (230; close on nothing, read POS).
   grippers:
     left:  {host: 192.168.1.101, port: 63352, speed: 255, force: 100}
     right: {host: 192.168.1.102, port: 63352, speed: 255, force: 100}

@@ -103,6 +103,9 @@ class DryGripper:
 
     clock: Clock
     held: bool
+    gap_m: float = 0.0
+    """The finger gap read from the real gripper when the dry cell was made; 0 (one layer
+    as far as anyone knows) after a pretended close, which holds nothing real."""
     commanded: list[str] = field(default_factory=list)
 
     def open(self) -> DryMotion:
@@ -112,11 +115,14 @@ class DryGripper:
 
     def close(self) -> DryMotion:
         self.commanded.append("close")
-        self.held = True
+        self.held, self.gap_m = True, 0.0
         return DryMotion(self.clock, self.clock.now())
 
     def holding(self) -> bool:
         return self.held
+
+    def opening_m(self) -> float:
+        return self.gap_m
 
 
 @dataclass
@@ -151,7 +157,8 @@ def dry_cell(cell: Cell, model: CellModel, safety: SafetyConfig) -> Cell:
     for name in ("left", "right"):
         position = cell.arms[name].joint_state().position
         arms[name] = GuardedArm(DryArm(name, position, cell.clock), model, safety)
-        grippers[name] = DryGripper(cell.clock, cell.grippers[name].holding())
+        real = cell.grippers[name]
+        grippers[name] = DryGripper(cell.clock, real.holding(), real.opening_m())
     return Cell(
         arms,
         grippers,

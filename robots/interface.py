@@ -96,6 +96,12 @@ class Gripper(Protocol):
         """The gripper's own object detection: closed on something, not on nothing."""
         ...
 
+    def opening_m(self) -> float:
+        """The gap between the fingers (m) as the gripper measures it. Closed on cloth, the
+        cloth's squeezed thickness: one layer reads thinner than a corner caught with a
+        second sheet (``GripperConfig.one_layer_gap_m``)."""
+        ...
+
 
 class DepthCamera(Protocol):
     def capture(self, timeout_s: float) -> DepthFrame:

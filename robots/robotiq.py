@@ -2,8 +2,9 @@
 
 The protocol is ASCII lines: ``SET VAR value ...`` answered ``ack``, ``GET VAR``
 answered ``VAR value``. Variables used: ACT (activate), GTO (go to), POS
-(position request, 0 open to 255 closed), SPE, FOR (speed, force), STA (3 when
-activated), PRE (the position request echoed), OBJ (object detection: 0 moving,
+(position request, 0 open to 255 closed; read back, where the fingers are), SPE,
+FOR (speed, force), STA (3 when activated), PRE (the position request echoed),
+OBJ (object detection: 0 moving,
 1 stopped by contact while opening, 2 stopped by contact while closing, 3 at the
 requested position), FLT (fault code).
 
@@ -107,6 +108,13 @@ class RobotiqGripper:
 
     def holding(self) -> bool:
         return self.get("OBJ") == 2
+
+    def opening_m(self) -> float:
+        """POS read back is where the fingers are, not the request (PRE echoes that):
+        the gap falls linearly from the stroke at 0 to none at ``touching_count``."""
+        device = self.device
+        closed = min(max(self.get("POS"), 0), device.touching_count)
+        return device.stroke_m * (1.0 - closed / device.touching_count)
 
     # --- the wire -------------------------------------------------------------------
 

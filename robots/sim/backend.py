@@ -29,6 +29,7 @@ from unfold_towel.robots.interface import Arm, Cell, Gripper, JointState, Motion
 from unfold_towel.robots.safety import GuardedArm
 from unfold_towel.robots.sim.cloth import TIMESTEP_S, ClothWorld
 from unfold_towel.robots.sim.depth_camera import capture
+from unfold_towel.robots.sim.finger_gap import gap_reading, layers_held
 from unfold_towel.robots.sim.hanging import Hanging, HangStyle, hang_from_point, hang_towel
 from unfold_towel.robots.sim.physics_source import cell_view, seen_corners
 from unfold_towel.robots.sim.towel import TowelSpec
@@ -162,6 +163,8 @@ class SimWorld:
         self._ticks = 0
         self.faults = _Faults(sim.faults)
         self.sensors = WristSensors(tuple(config.arms), seed)
+        self._gap_rng = np.random.default_rng((seed, 0x6A))
+        """The finger position's own stream, as the wrist sensors have theirs."""
         self._place_grippers()
         hold_pose = cell.tcp_pose(self.q, hold.arm)
         camera_in_base = config.camera.pose_in_base.matrix
@@ -176,6 +179,10 @@ class SimWorld:
             )
         self._turn_wrist(hold.arm, self.hanging.turn_rad)
         self._place_grippers()
+        self._gaps: dict[ArmName, float] = {
+            arm: config.arms[arm].gripper.max_opening_m for arm in config.arms
+        }
+        self._gaps[hold.arm] = self._closed_gap(hold.arm)
         self.towel_ab = towel.towel_coordinates(self.cloth.grid_uv, self.hanging.held)
 
     def _turn_wrist(self, arm: ArmName, angle_rad: float) -> None:
@@ -230,6 +237,7 @@ class SimWorld:
                 continue
             if following.slips is not None and halfway:
                 self.cloth.open(following.slips)
+                self._gaps[following.slips] = 0.0  # the fingers close on what slipped out
                 following.slips = None
             q, qd = trajectory.at_time(elapsed)
             self.q[chain.q_indices] = q
@@ -251,6 +259,11 @@ class SimWorld:
             ):
                 self.cloth.close(arm)  # a missed grasp closes on air
             if motion.status is MotionStatus.RUNNING:
+                self._gaps[arm] = (
+                    self._closed_gap(arm)
+                    if closing
+                    else self.config.arms[arm].gripper.max_opening_m
+                )
                 motion.status = MotionStatus.SUCCEEDED
             del self._grippers[arm]
 
@@ -294,6 +307,12 @@ class SimWorld:
 
     def holding(self, arm: ArmName) -> bool:
         return len(self.cloth.pinched(arm)) > 0
+
+    def opening(self, arm: ArmName) -> float:
+        return self._gaps[arm]
+
+    def _closed_gap(self, arm: ArmName) -> float:
+        return gap_reading(layers_held(self.cloth, self.cloth.pinched(arm)), self._gap_rng)
 
     def capture(self, timeout_s: float) -> DepthFrame:
         faults = self.faults.strike("capture")
@@ -424,6 +443,9 @@ class SimGripper:
 
     def holding(self) -> bool:
         return self.world.holding(self.name)
+
+    def opening_m(self) -> float:
+        return self.world.opening(self.name)
 
 
 class SimCamera:

@@ -59,6 +59,8 @@ def test_the_dry_twin_of_a_sim_cell_sends_the_backend_nothing_and_stays_guarded(
     dry = dry_cell(sim_cell(world), planner.cell, config.safety)
     assert dry.grippers["left"].holding()
     assert not dry.grippers["right"].holding()
+    # The finger gap read from the real gripper once, for the task's first decision.
+    assert dry.grippers["left"].opening_m() == world.opening("left") > 0.0
     assert isinstance(dry.arms["right"], GuardedArm)
     chain = planner.cell.arms["right"]
     trajectory = planner.plan_move("right", chain.home + 0.2, q_hold, "test")

@@ -7,6 +7,7 @@ import socketserver
 import threading
 from collections.abc import Iterator
 
+import numpy as np
 import pytest
 from unfold_towel.configs.cell import RobotiqDevice
 from unfold_towel.errors import HardwareError
@@ -75,8 +76,11 @@ def test_activation_then_a_close_on_cloth_holds_it(urcap: URCap) -> None:
     assert gripper.close().wait(2.0) is MotionStatus.SUCCEEDED
     assert gripper.holding()
     assert f"SET POS {CLOSED} SPE 255 FOR 80 GTO 1" in urcap.lines
+    urcap.vars["POS"] = 225  # where the fingers stopped, on the cloth
+    np.testing.assert_allclose(gripper.opening_m(), 0.085 * 5 / 230)
     assert gripper.open().wait(2.0) is MotionStatus.SUCCEEDED
     assert not gripper.holding()
+    assert gripper.opening_m() == 0.085
 
 
 def test_a_close_on_nothing_reports_nothing_held(urcap: URCap) -> None:

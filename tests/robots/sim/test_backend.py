@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import numpy as np
 import pytest
 from unfold_towel.arms.grasp_plan import GraspPlanner
@@ -18,9 +20,10 @@ def small_world(
     planner: GraspPlanner,
     seed: int = 0,
     faults: list[FaultConfig] | None = None,
+    style: Literal["random", "clean", "pinched_fold", "flap_behind"] = "random",
 ) -> tuple[SimWorld, Cell]:
     """A 0.4 x 0.3 m towel on a 5 cm grid: the same physics, a few seconds to settle."""
-    sim = SimConfig(towel_size_m=(0.4, 0.3), towel_spacing_m=0.05, faults=faults or [])
+    sim = SimConfig(towel_size_m=(0.4, 0.3), towel_spacing_m=0.05, faults=faults or [], style=style)
     small = config.model_copy(update={"sim": sim})
     _, q = planner.holding_configuration()
     world = SimWorld(small, planner.cell, q, seed)
@@ -151,6 +154,25 @@ def test_a_missed_grasp_closes_on_nothing(config: CellConfig, planner: GraspPlan
     devices.clock.sleep(0.5)
     assert motion.status is MotionStatus.SUCCEEDED
     assert not devices.grippers["right"].holding()
+    assert devices.grippers["right"].opening_m() == 0.0  # fingers touching
+
+
+def test_the_finger_gap_tells_one_layer_from_a_corner_with_more_pinched_in(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """Handed a clean corner, the holder's fingers report one layer; handed one with a
+    fold pinched in, more. An open gripper reads its full opening."""
+    gripper = config.arms["left"].gripper
+    world, clean = small_world(config, planner, style="clean")
+    assert world.judge().sheets_held["left"] == 1
+    world, pinched = small_world(config, planner, style="pinched_fold")
+    assert world.hanging.extra_pinch_ab is not None
+    assert 0.0 < clean.grippers["left"].opening_m() <= gripper.one_layer_gap_m
+    assert pinched.grippers["left"].opening_m() > gripper.one_layer_gap_m
+    assert pinched.grippers["right"].opening_m() == gripper.max_opening_m
+    pinched.grippers["left"].open()
+    pinched.clock.sleep(0.5)
+    assert pinched.grippers["left"].opening_m() == gripper.max_opening_m
 
 
 def test_camera_faults_time_out_then_deliver_an_empty_frame(
@@ -207,6 +229,7 @@ def test_the_towel_slips_out_of_the_holding_gripper(
     assert devices.grippers["left"].holding()
     devices.clock.sleep(0.1)
     assert not devices.grippers["left"].holding()
+    assert devices.grippers["left"].opening_m() == 0.0
 
 
 def test_the_corners_seen_are_the_towels_and_the_free_bottom_one_is_in_view(
