@@ -132,12 +132,13 @@ class UnfoldTask:
         """The farthest the towel hung below the holder alone at an unfolding capture."""
         self.phase = "acquire" if self.task.acquire_corner else "unfold"
         self._own_hold = self.phase == "acquire"
-        """The holder holds what the free arm took as the towel's lowest point: a tip, one
-        layer. A corner handed to the cell may hold more cloth pinched in with it, a fold
-        no grasp by the free arm undoes, so the topology strategy's first grasp takes the
-        lowest point and the holder lets go, as the seed paper regrasps when its corners
-        are hidden. On the episode benchmark at 3b46d60 (topology, seeds 1000-1049), 7 of
-        14 clean hangs unfolded, 1 of 36 with cloth pinched in at the corner."""
+        """The holder's fingers hold one layer of cloth (``_one_layer``): a corner the cell
+        was handed, or took itself, with nothing more pinched in. Short of that, a corner
+        may hold more cloth pinched in with it, a fold no grasp by the free arm undoes, so
+        the topology strategy's first grasp takes the lowest point (or a corner tip in
+        view) and the holder lets go, as the seed paper regrasps when its corners are
+        hidden. On the episode benchmark at 3b46d60 (topology, seeds 1000-1049), 7 of 14
+        clean hangs unfolded, 1 of 36 with cloth pinched in at the corner."""
         self.state = State.START
         self.entered_s = cell.clock.now()
         self.started_s = self.entered_s
@@ -373,7 +374,21 @@ class UnfoldTask:
         if not self.cell.grippers[self.holder].holding():
             self.fault = True
             return State.ABORTED, f"no towel: the {self.holder} gripper holds nothing at start"
-        return State.CAPTURE, f"{self.holder} gripper holds the towel; {self.phase} phase"
+        held = ""
+        if self.phase == "unfold":
+            self._own_hold = self._one_layer(self.holder)
+            held = f", {self._layers(self.holder)}"
+        return State.CAPTURE, f"{self.holder} gripper holds the towel{held}; {self.phase} phase"
+
+    def _one_layer(self, arm: ArmName) -> bool:
+        """Whether ``arm``'s closed fingers hold one layer of cloth, by the gap they report:
+        a corner caught with a second sheet, or with a fold pinched in, reads thicker."""
+        gap = self.cell.grippers[arm].opening_m()
+        return gap <= self.config.arms[arm].gripper.one_layer_gap_m
+
+    def _layers(self, arm: ArmName) -> str:
+        gap = self.cell.grippers[arm].opening_m() * 1000
+        return f"{'one layer' if self._one_layer(arm) else 'more than one layer'} ({gap:.1f} mm)"
 
     def _capture(self) -> tuple[State, str] | None:
         if self.cell.clock.now() < self._settle_until:
@@ -568,7 +583,7 @@ class UnfoldTask:
         tip was a corner next to the held one far more often than any other candidate,
         and taking it saves the grasp the lowest point costs whenever the towel then
         spreads; when it does not, the free gripper keeps the tip as the new corner held,
-        as it would the lowest point."""
+        as it would the lowest point, if its fingers hold one layer."""
         tips = [c for c in perceived.corners[:1] if c.group == SQUARE_OVER_CLOTH]
         holder = self._holder_xyz()
         return [
@@ -963,12 +978,15 @@ class UnfoldTask:
             self.holder, self.free = self.free, self.holder
             self._holder_hold_q = None
             self.phase = "unfold"
-            self._own_hold = True
+            self._own_hold = self._one_layer(self.holder)
             # Points let go were kept relative to the old holder: they mean nothing now.
             self._tried = []
             self._after_return = State.PRESENT
             self._start_return()
-            return State.RETURN, f"{self.holder} holds a corner; {self.free} arm goes home"
+            return State.RETURN, (
+                f"{self.holder} holds a corner, {self._layers(self.holder)}; "
+                f"{self.free} arm goes home"
+            )
         return result
 
     def _spread(self) -> tuple[State, str] | None:
@@ -1082,7 +1100,11 @@ class UnfoldTask:
         if fold_only_at_holder(check):
             why = f"a fold hangs from the {self.holder} gripper"
         elif self._chosen is not None and self._chosen.handover_unless_spread:
-            why = f"the {self.free} gripper holds a corner tip, the {self.holder} a handed hold"
+            if not self._one_layer(self.free):
+                # A tip caught with the layer behind it would hold that layer to the end.
+                step.outcome += f"; the tip came with {self._layers(self.free)}"
+            else:
+                why = f"the {self.free} gripper holds a corner tip, the {self.holder} a handed hold"
         if why is not None:
             self._grip(self.holder, close=False)
             return State.HANDOVER, (

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import statistics
 
 import pytest
@@ -78,11 +79,18 @@ def test_bench_runs_both_strategies_on_the_same_seeds(
     simulated = [float(line.split(" s simulated")[0].rsplit(", ", 1)[1]) for line in lines]
     assert all(line.endswith(" s wall") for line in lines), lines
     # And its grasp tally, as the summary counts it.
-    made = [int(line.split(" grasps (")[0].rsplit(", ", 1)[1]) for line in lines]
+    made = [_grasps_made(line) for line in lines]
     assert sum(made[:2]) == result["grasps"]["made"]
     assert sum(made[2:]) == result["baseline"]["grasps"]["made"]
     assert abs(statistics.median(simulated[:2]) - result["median_episode_s"]) < 0.1
     assert abs(statistics.median(simulated[2:]) - result["baseline"]["median_episode_s"]) < 0.1
+
+
+def _grasps_made(line: str) -> int:
+    """The count of a progress line's grasp tally: "1 grasp (...", "3 grasps (..."."""
+    found = re.search(r", (\d+) grasps? \(", line)
+    assert found, line
+    return int(found.group(1))
 
 
 def _done(distances: dict[str, float | None], unfolded: bool) -> Episode:

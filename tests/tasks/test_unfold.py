@@ -218,13 +218,12 @@ class _PinchedAfterHandover(_WorldWatcher):
             }
 
 
-def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_point(
+def test_a_handed_corner_held_as_one_layer_is_kept_and_the_first_grasp_takes_a_corner(
     config: CellConfig, planner: GraspPlanner
 ) -> None:
-    """Seed 0, a clean hang, with a grasp to spare for the lowest point: the first frame
-    shows a neighbouring corner as a tip over a layer, and the first grasp takes it, not
-    the lowest point. Whatever the spread check then says, the tip stays held: the towel
-    is unfolded, or the holder lets go and the tip is the corner held from then on."""
+    """Seed 0, a clean hang, with a grasp to spare: the holder's fingers report one layer,
+    so the corner handed over is kept as the corner held, and the first grasp goes to
+    the corner in view, a neighbouring one, not to the lowest point."""
     judge = _JudgeOnEntering(State.SPREAD)
     outcome, _ = run_scenario(
         config,
@@ -235,12 +234,35 @@ def test_a_corner_tip_in_view_of_a_handed_corner_is_grasped_before_the_lowest_po
         observers=[judge],
     )
     path = _path(outcome)
+    assert "holds the towel, one layer" in outcome.transitions[0].reason
     first = outcome.transitions[path.index(("plan", "reach"))]
-    assert "a tip" in first.reason, first.reason
+    assert "corner in view" in first.reason, first.reason
+    assert "a tip" not in first.reason, first.reason
     assert judge.verdicts[0].corners_held["left"] == "held"
     assert judge.verdicts[0].corners_held["right"] in ("neighbour_a", "neighbour_b")
-    verdict = path[path.index(("stretch", "verify")) + 1]
-    assert verdict in (("verify", "done"), ("verify", "handover")), verdict
+
+
+def test_a_corner_tip_in_view_of_a_handed_corner_held_as_more_than_one_layer_is_grasped_first(
+    config: CellConfig, planner: GraspPlanner
+) -> None:
+    """Seed 1, a corner handed over with a flap tucked behind, one regrasp: the holder's
+    fingers report more than one layer, and the first frame shows a tip over a layer,
+    which the first grasp takes before the lowest point. The spread fails and the tip
+    came with more than one layer too, so the free gripper lets it go and the handed
+    hold stays: handed the hold, it would keep its second sheet to the end."""
+    outcome, _ = run_scenario(config, planner, seed=1, max_regrasps=1, style="flap_behind")
+    path = _path(outcome)
+    assert "holds the towel, more than one layer" in outcome.transitions[0].reason
+    first = outcome.transitions[path.index(("plan", "reach"))]
+    assert "a tip" in first.reason, first.reason
+    verdict = next(i for i, (source, _) in enumerate(path) if source == "verify")
+    assert path[verdict] == ("verify", "release"), path
+    assert "the tip came with more than one layer" in outcome.transitions[verdict].reason
+    assert ("check", "handover") not in path[:verdict]
+    assert "handover" not in {target for _, target in path[verdict:]}
+    second = [t for t in outcome.transitions[verdict:] if t.target is State.REACH]
+    assert second, path
+    assert second[0].reason.startswith("right arm"), second[0].reason
 
 
 class _ViewAreas(_WorldWatcher):
