@@ -6,9 +6,10 @@ depends on a chain of steps; what decides most of them is whether the points
 the task would grasp lie at a corner next to the held one. This bench runs the
 topology strategy on the same seeded scenarios, as the episode benchmark does,
 and stops it at its second inference: the frame of the corner handed to the
-cell, and the frame after the first grasp (on most seeds the lowest point was
-taken and the holder let go, so the towel hangs from the corner the robot took
-itself). At each, every candidate the task listed is scored where a pinch
+cell, and the frame after the first grasp (on most seeds with cloth pinched in
+at the handed corner the lowest point was taken and the holder let go, so the
+towel hangs from the corner the robot took itself; a handed corner its fingers
+read as one layer is kept, and its second frame is after a regrasp). At each, every candidate the task listed is scored where a pinch
 there would close: on the towel, from the cloth vertex nearest the candidate
 to the nearer corner next to the one held. The lowest point is scored against
 the nearest corner not held, which is what it is taken for.

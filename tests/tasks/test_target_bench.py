@@ -70,7 +70,13 @@ def test_candidates_at_the_corners_score_their_distance_on_the_towel(config: Cel
 
 
 def test_the_bench_scores_the_handed_corner_then_the_one_taken(config: CellConfig) -> None:
-    result = run_target_bench(_small(config), count=1, seed=7)
+    small = _small(config)
+    # A holder that takes any cloth for more than one layer, so the corner handed to it is
+    # not kept as the corner held however clean it hangs; the other gripper reads as usual.
+    holder = small.hold.arm
+    gripper = small.arms[holder].gripper.model_copy(update={"one_layer_gap_m": 1e-4})
+    arms = {**small.arms, holder: small.arms[holder].model_copy(update={"gripper": gripper})}
+    result = run_target_bench(small.model_copy(update={"arms": arms}), count=1, seed=7)
     assert result["errors"] == {}
     handed, taken = result["per_step"]
     # A clean hang: the first grasp takes the lowest point, the opposite corner, and the
