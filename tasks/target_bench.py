@@ -9,9 +9,10 @@ and stops it at its second inference: the frame of the corner handed to the
 cell, and the frame after the first grasp (on most seeds with cloth pinched in
 at the handed corner the lowest point was taken and the holder let go, so the
 towel hangs from the corner the robot took itself; a handed corner its fingers
-read as one layer is kept, and its second frame is after a regrasp). At each, every candidate the task listed is scored where a pinch
-there would close: on the towel, from the cloth vertex nearest the candidate
-to the nearer corner next to the one held. The lowest point is scored against
+read as one layer is kept, and its second frame is after a regrasp). At each,
+every candidate the task listed is scored where a pinch there would close: on
+the towel, from the cloth vertex nearest the candidate to the nearer corner
+next to the one held. The lowest point is scored against
 the nearest corner not held, which is what it is taken for.
 Each scored step also says where the neighbouring corners hung: how far from the
 holder, over their side's length, and how far down, over the hang.

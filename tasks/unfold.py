@@ -378,6 +378,16 @@ class UnfoldTask:
         if self.phase == "unfold":
             self._own_hold = self._one_layer(self.holder)
             held = f", {self._layers(self.holder)}"
+            if self._own_hold and self.strategy is Strategy.TOPOLOGY:
+                # Kept as the corner held, it is turned to the face to unfold from as a
+                # hang the cell made itself is after a handover (_present): the lowest
+                # point's grasp is saved, not the look.
+                self._scan = []
+                self._scanned_for = self.grasps
+                return State.CAPTURE, (
+                    f"{self.holder} gripper holds the towel{held}; {self.phase} phase; "
+                    "turning it to the face to unfold from"
+                )
         return State.CAPTURE, f"{self.holder} gripper holds the towel{held}; {self.phase} phase"
 
     def _one_layer(self, arm: ArmName) -> bool:

@@ -222,8 +222,10 @@ def test_a_handed_corner_held_as_one_layer_is_kept_and_the_first_grasp_takes_a_c
     config: CellConfig, planner: GraspPlanner
 ) -> None:
     """Seed 0, a clean hang, with a grasp to spare: the holder's fingers report one layer,
-    so the corner handed over is kept as the corner held, and the first grasp goes to
-    the corner in view, a neighbouring one, not to the lowest point."""
+    so the corner handed over is kept as the corner held. The holder turns it through
+    the scan's three views, as a hang the cell made itself, and the first grasp goes to
+    the corner in view, not to the lowest point: the holder still holds the corner it
+    was handed when the towel is spread."""
     judge = _JudgeOnEntering(State.SPREAD)
     outcome, _ = run_scenario(
         config,
@@ -235,11 +237,14 @@ def test_a_handed_corner_held_as_one_layer_is_kept_and_the_first_grasp_takes_a_c
     )
     path = _path(outcome)
     assert "holds the towel, one layer" in outcome.transitions[0].reason
-    first = outcome.transitions[path.index(("plan", "reach"))]
+    reach = path.index(("plan", "reach"))
+    views = [t for t in outcome.transitions[:reach] if "m^2 of towel" in t.reason]
+    assert len(views) == SCAN_VIEWS, path[:reach]
+    first = outcome.transitions[reach]
     assert "corner in view" in first.reason, first.reason
     assert "a tip" not in first.reason, first.reason
+    assert ("check", "handover") not in path[:reach]
     assert judge.verdicts[0].corners_held["left"] == "held"
-    assert judge.verdicts[0].corners_held["right"] in ("neighbour_a", "neighbour_b")
 
 
 def test_a_corner_tip_in_view_of_a_handed_corner_held_as_more_than_one_layer_is_grasped_first(
