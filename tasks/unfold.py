@@ -378,10 +378,11 @@ class UnfoldTask:
         if self.phase == "unfold":
             self._own_hold = self._one_layer(self.holder)
             held = f", {self._layers(self.holder)}"
-            if self._own_hold and self.strategy is Strategy.TOPOLOGY:
+            if self._own_hold and self.strategy is Strategy.TOPOLOGY and not self.dry_run:
                 # Kept as the corner held, it is turned to the face to unfold from as a
                 # hang the cell made itself is after a handover (_present): the lowest
-                # point's grasp is saved, not the look.
+                # point's grasp is saved, not the look. A dry run's wrist turns nothing
+                # its camera could see, so it plans from the towel as it hangs.
                 self._scan = []
                 self._scanned_for = self.grasps
                 return State.CAPTURE, (

@@ -51,6 +51,7 @@ def run_scenario(
     start: Literal["corner", "random_point"] = "corner",
     observers: Sequence[TaskObserver] = (),
     on_world: Callable[[SimWorld], None] | None = None,
+    one_layer_gap_m: dict[ArmName, float] | None = None,
 ) -> tuple[Outcome, SimWorld]:
     """A small towel on a 5 cm grid, so a scenario takes seconds. In seed 7 the free arm
     can reach the first grasp candidates, so the faults of moving parts can strike."""
@@ -59,6 +60,10 @@ def run_scenario(
     )
     patience = TaskConfig(settle_s=settle_s, acquire_corner=start == "random_point")
     small = config.model_copy(update={"sim": sim, "task": patience})
+    for name, gap in (one_layer_gap_m or {}).items():
+        gripper = small.arms[name].gripper.model_copy(update={"one_layer_gap_m": gap})
+        arm = small.arms[name].model_copy(update={"gripper": gripper})
+        small = small.model_copy(update={"arms": {**small.arms, name: arm}})
     _, q = planner.holding_configuration()
     world = SimWorld(small, planner.cell, q, seed)
     for observer in observers:
@@ -392,10 +397,19 @@ def test_a_hang_showing_nothing_square_is_scanned_before_a_grasp(
     """Seed 0, a clean hang, three regrasps: after a grasp let go, the view offers only
     vertices that are not square, which seldom lie at a corner. The holder turns the
     towel through the scan's three views before the free arm grasps anything, and the
-    grasp is planned from the best of them without scanning again."""
+    grasp is planned from the best of them without scanning again. (The left gripper
+    takes any cloth for more than one layer and the right none, so the clean corner
+    handed to the left is let go for the lowest point and the right's hold is its own,
+    the path this test was written on before grippers read their gap.)"""
     firsts = _FirstCandidates()
     outcome, _ = run_scenario(
-        config, planner, seed=0, max_regrasps=3, style="clean", observers=[firsts]
+        config,
+        planner,
+        seed=0,
+        max_regrasps=3,
+        style="clean",
+        observers=[firsts],
+        one_layer_gap_m={"left": 1e-4, "right": 1.0},
     )
     path = _path(outcome)
     looked = [i for i, t in enumerate(outcome.transitions) if "nothing square" in t.reason]
