@@ -383,13 +383,16 @@ class UnfoldTask:
                 # hang the cell made itself is after a handover (_present): the lowest
                 # point's grasp is saved, not the look. A dry run's wrist turns nothing
                 # its camera could see, so it plans from the towel as it hangs.
-                self._scan = []
-                self._scanned_for = self.grasps
-                return State.CAPTURE, (
-                    f"{self.holder} gripper holds the towel{held}; {self.phase} phase; "
-                    "turning it to the face to unfold from"
+                return self._start_scan(
+                    f"{self.holder} gripper holds the towel{held}; {self.phase} phase"
                 )
         return State.CAPTURE, f"{self.holder} gripper holds the towel{held}; {self.phase} phase"
+
+    def _start_scan(self, said: str) -> tuple[State, str]:
+        """Look for the face to unfold from (``_scan_view``) before the next grasp."""
+        self._scan = []
+        self._scanned_for = self.grasps
+        return State.CAPTURE, f"{said}; turning it to the face to unfold from"
 
     def _one_layer(self, arm: ArmName) -> bool:
         """Whether ``arm``'s closed fingers hold one layer of cloth, by the gap they report:
@@ -972,12 +975,7 @@ class UnfoldTask:
         if self.strategy is Strategy.TOPOLOGY:
             # A hang the cell made itself faces the camera however the grasp left it;
             # edge-on, its layers stack along the view and neither corner nor side shows.
-            self._scan = []
-            self._scanned_for = self.grasps
-            return State.CAPTURE, (
-                f"{self.holder} presents the towel at the hold pose; "
-                "turning it to the face to unfold from"
-            )
+            return self._start_scan(f"{self.holder} presents the towel at the hold pose")
         return State.CAPTURE, f"{self.holder} presents the towel at the hold pose"
 
     def _handover(self) -> tuple[State, str] | None:
