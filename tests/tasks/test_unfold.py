@@ -104,7 +104,10 @@ class _JudgeAtVerify(_WorldWatcher):
 
 
 def _clean_corner_spread(
-    config: CellConfig, planner: GraspPlanner, observers: Sequence[TaskObserver]
+    config: CellConfig,
+    planner: GraspPlanner,
+    observers: Sequence[TaskObserver],
+    one_layer_gap_m: dict[ArmName, float] | None = None,
 ) -> Outcome:
     """Seed 3: a clean hang of a 0.35 x 0.34 m towel whose first grasp takes a
     neighbouring corner, and no regrasp to spare."""
@@ -117,6 +120,7 @@ def _clean_corner_spread(
         style="clean",
         settle_s=1.5,
         observers=observers,
+        one_layer_gap_m=one_layer_gap_m,
     )
     return outcome
 
@@ -172,14 +176,16 @@ def test_a_spread_the_free_arm_cannot_stretch_on_from_is_stretched_by_the_holder
     """Seed 3's spread of a neighbouring corner (the first test's), with the free arm's
     stretch refused as a planner refuses one that would bring the grippers too close:
     the holder draws away instead, until the cloth pulls taut, and the towel is
-    unfolded from the same grasp rather than let go."""
+    unfolded from the same grasp rather than let go. (The holder takes any cloth for
+    more than one layer, so the handed corner is grasped from as it hangs, unscanned:
+    the spread this test was written on.)"""
 
     def refused(*_: object) -> None:
         raise PlanningError("right trajectory stretch collides: within clearance")
 
     monkeypatch.setattr(unfold_module, "plan_stretch", refused)
     judge, apart = _JudgeAtVerify(), _ApartAtTransitions(planner)
-    outcome = _clean_corner_spread(config, planner, [judge, apart])
+    outcome = _clean_corner_spread(config, planner, [judge, apart], {"left": 1e-4})
     path = _path(outcome)
     started = path.index(("spread", "stretch"))
     reason = outcome.transitions[started].reason
