@@ -132,7 +132,7 @@ class UnfoldTask:
         """The farthest the towel hung below the holder alone at an unfolding capture."""
         self.phase = "acquire" if self.task.acquire_corner else "unfold"
         self._own_hold = self.phase == "acquire"
-        """The holder's fingers hold one layer of cloth (``_one_layer``): a corner the cell
+        """The holder's fingers hold one layer of cloth (``_layers``): a corner the cell
         was handed, or took itself, with nothing more pinched in. Short of that, a corner
         may hold more cloth pinched in with it, a fold no grasp by the free arm undoes, so
         the topology strategy's first grasp takes the lowest point (or a corner tip in
@@ -374,19 +374,17 @@ class UnfoldTask:
         if not self.cell.grippers[self.holder].holding():
             self.fault = True
             return State.ABORTED, f"no towel: the {self.holder} gripper holds nothing at start"
-        held = ""
-        if self.phase == "unfold":
-            self._own_hold = self._one_layer(self.holder)
-            held = f", {self._layers(self.holder)}"
-            if self._own_hold and self.strategy is Strategy.TOPOLOGY and not self.dry_run:
-                # Kept as the corner held, it is turned to the face to unfold from as a
-                # hang the cell made itself is after a handover (_present): the lowest
-                # point's grasp is saved, not the look. A dry run's wrist turns nothing
-                # its camera could see, so it plans from the towel as it hangs.
-                return self._start_scan(
-                    f"{self.holder} gripper holds the towel{held}; {self.phase} phase"
-                )
-        return State.CAPTURE, f"{self.holder} gripper holds the towel{held}; {self.phase} phase"
+        if self.phase != "unfold":
+            return State.CAPTURE, f"{self.holder} gripper holds the towel; {self.phase} phase"
+        self._own_hold, layers = self._layers(self.holder)
+        said = f"{self.holder} gripper holds the towel, {layers}; {self.phase} phase"
+        if self._own_hold and self.strategy is Strategy.TOPOLOGY and not self.dry_run:
+            # Kept as the corner held, it is turned to the face to unfold from as a hang
+            # the cell made itself is after a handover (_present): the lowest point's
+            # grasp is saved, not the look. A dry run's wrist turns nothing its camera
+            # could see, so it plans from the towel as it hangs.
+            return self._start_scan(said)
+        return State.CAPTURE, said
 
     def _start_scan(self, said: str) -> tuple[State, str]:
         """Look for the face to unfold from (``_scan_view``) before the next grasp."""
@@ -394,15 +392,13 @@ class UnfoldTask:
         self._scanned_for = self.grasps
         return State.CAPTURE, f"{said}; turning it to the face to unfold from"
 
-    def _one_layer(self, arm: ArmName) -> bool:
-        """Whether ``arm``'s closed fingers hold one layer of cloth, by the gap they report:
-        a corner caught with a second sheet, or with a fold pinched in, reads thicker."""
+    def _layers(self, arm: ArmName) -> tuple[bool, str]:
+        """Whether ``arm``'s closed fingers hold one layer of cloth, by the gap they report
+        (a corner caught with a second sheet, or with a fold pinched in, reads thicker),
+        and that said for the log; from one reading, a round trip to a real gripper."""
         gap = self.cell.grippers[arm].opening_m()
-        return gap <= self.config.arms[arm].gripper.one_layer_gap_m
-
-    def _layers(self, arm: ArmName) -> str:
-        gap = self.cell.grippers[arm].opening_m() * 1000
-        return f"{'one layer' if self._one_layer(arm) else 'more than one layer'} ({gap:.1f} mm)"
+        one = gap <= self.config.arms[arm].gripper.one_layer_gap_m
+        return one, f"{'one layer' if one else 'more than one layer'} ({gap * 1000:.1f} mm)"
 
     def _capture(self) -> tuple[State, str] | None:
         if self.cell.clock.now() < self._settle_until:
@@ -987,14 +983,13 @@ class UnfoldTask:
             self.holder, self.free = self.free, self.holder
             self._holder_hold_q = None
             self.phase = "unfold"
-            self._own_hold = self._one_layer(self.holder)
+            self._own_hold, layers = self._layers(self.holder)
             # Points let go were kept relative to the old holder: they mean nothing now.
             self._tried = []
             self._after_return = State.PRESENT
             self._start_return()
             return State.RETURN, (
-                f"{self.holder} holds a corner, {self._layers(self.holder)}; "
-                f"{self.free} arm goes home"
+                f"{self.holder} holds a corner, {layers}; {self.free} arm goes home"
             )
         return result
 
@@ -1109,9 +1104,10 @@ class UnfoldTask:
         if fold_only_at_holder(check):
             why = f"a fold hangs from the {self.holder} gripper"
         elif self._chosen is not None and self._chosen.handover_unless_spread:
-            if not self._one_layer(self.free):
+            one, layers = self._layers(self.free)
+            if not one:
                 # A tip caught with the layer behind it would hold that layer to the end.
-                step.outcome += f"; the tip came with {self._layers(self.free)}"
+                step.outcome += f"; the tip came with {layers}"
             else:
                 why = f"the {self.free} gripper holds a corner tip, the {self.holder} a handed hold"
         if why is not None:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
+from unfold_towel.configs.cell import RobotiqDevice
 from unfold_towel.robots.sim.cloth import ClothWorld
 
 LAYER_M = 0.002
@@ -22,8 +23,10 @@ BUNCH_LAYERS = 0.4
 """Scale of the half-normal extra thickness, in layers: one layer reads over 1.75 layers
 about one close in fifteen."""
 NOISE_M = 0.0002
-COUNT_M = 0.085 / 230
-"""The 2F-85's stroke over its 230 counts from open to fingertips touching."""
+_DEVICE = RobotiqDevice.model_fields
+COUNT_M = _DEVICE["stroke_m"].default / _DEVICE["touching_count"].default
+"""The 2F-85's stroke over its counts from open to fingertips touching, as a real
+cell's driver converts them (``RobotiqGripper.opening_m``)."""
 
 
 def layers_held(cloth: ClothWorld, pinched: npt.ArrayLike) -> int:
