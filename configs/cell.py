@@ -332,6 +332,12 @@ class URArmDevice(_Strict):
     connect_timeout_s: PositiveFloat = 5.0
 
 
+ROBOTIQ_STROKE_M = 0.085
+"""The 2F-85's finger gap fully open (POS 0)."""
+ROBOTIQ_TOUCHING_COUNT = 230
+"""The 2F-85's POS with its fingertips touching."""
+
+
 class RobotiqDevice(_Strict):
     """A Robotiq 2F-85-class gripper through its URCap's socket on the arm's controller."""
 
@@ -340,9 +346,9 @@ class RobotiqDevice(_Strict):
     speed: int = Field(default=255, ge=0, le=255)
     force: int = Field(default=100, ge=0, le=255)
     connect_timeout_s: PositiveFloat = 3.0
-    stroke_m: PositiveFloat = 0.085
+    stroke_m: PositiveFloat = ROBOTIQ_STROKE_M
     """The finger gap fully open (POS 0)."""
-    touching_count: int = Field(default=230, gt=0, le=255)
+    touching_count: int = Field(default=ROBOTIQ_TOUCHING_COUNT, gt=0, le=255)
     """POS read with the fingertips touching: close on nothing and read it."""
 
 

@@ -8,7 +8,7 @@ from pathlib import Path
 import pytest
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.model import CellModel
-from unfold_towel.configs.cell import CellConfig, load_cell
+from unfold_towel.configs.cell import ArmName, CellConfig, load_cell
 from unfold_towel.frame import DepthFrame
 from unfold_towel.geometry import JointConfiguration
 from unfold_towel.perception.detect import detect_features
@@ -53,3 +53,13 @@ def detect(config: CellConfig) -> Detect:
         return detect_features(frame, (float(pixel[0]), float(pixel[1])), point)
 
     return run
+
+
+def with_one_layer_gaps(config: CellConfig, gaps: dict[ArmName, float]) -> CellConfig:
+    """``config`` with these grippers' ``one_layer_gap_m``: a scenario kept on the path it
+    was written on, whatever the grippers read."""
+    for name, gap in gaps.items():
+        gripper = config.arms[name].gripper.model_copy(update={"one_layer_gap_m": gap})
+        arm = config.arms[name].model_copy(update={"gripper": gripper})
+        config = config.model_copy(update={"arms": {**config.arms, name: arm}})
+    return config

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from unfold_towel.configs.cell import RobotiqDevice
+from unfold_towel.configs.cell import ROBOTIQ_STROKE_M, ROBOTIQ_TOUCHING_COUNT
 from unfold_towel.robots.sim.cloth import ClothWorld
 
 LAYER_M = 0.002
@@ -23,8 +23,7 @@ BUNCH_LAYERS = 0.4
 """Scale of the half-normal extra thickness, in layers: one layer reads over 1.75 layers
 about one close in fifteen."""
 NOISE_M = 0.0002
-_DEVICE = RobotiqDevice.model_fields
-COUNT_M = _DEVICE["stroke_m"].default / _DEVICE["touching_count"].default
+COUNT_M = ROBOTIQ_STROKE_M / ROBOTIQ_TOUCHING_COUNT
 """The 2F-85's stroke over its counts from open to fingertips touching, as a real
 cell's driver converts them (``RobotiqGripper.opening_m``)."""
 

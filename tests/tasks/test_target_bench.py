@@ -13,6 +13,8 @@ from unfold_towel.tasks.records import Candidate, StepRecord
 from unfold_towel.tasks.target_bench import StepScore, _Scorer, run_target_bench
 from unfold_towel.tasks.unfold import UnfoldTask
 
+from tests.conftest import with_one_layer_gaps
+
 WIDTH, HEIGHT = 0.5, 0.4
 
 
@@ -73,10 +75,8 @@ def test_the_bench_scores_the_handed_corner_then_the_one_taken(config: CellConfi
     small = _small(config)
     # A holder that takes any cloth for more than one layer, so the corner handed to it is
     # not kept as the corner held however clean it hangs; the other gripper reads as usual.
-    holder = small.hold.arm
-    gripper = small.arms[holder].gripper.model_copy(update={"one_layer_gap_m": 1e-4})
-    arms = {**small.arms, holder: small.arms[holder].model_copy(update={"gripper": gripper})}
-    result = run_target_bench(small.model_copy(update={"arms": arms}), count=1, seed=7)
+    small = with_one_layer_gaps(small, {small.hold.arm: 1e-4})
+    result = run_target_bench(small, count=1, seed=7)
     assert result["errors"] == {}
     handed, taken = result["per_step"]
     # A clean hang: the first grasp takes the lowest point, the opposite corner, and the

@@ -30,6 +30,8 @@ from unfold_towel.tasks.unfold import (
     UnfoldTask,
 )
 
+from tests.conftest import with_one_layer_gaps
+
 
 class _WorldWatcher(TaskObserver):
     """An observer that reads the simulated world (ground truth, for judging): the
@@ -60,10 +62,7 @@ def run_scenario(
     )
     patience = TaskConfig(settle_s=settle_s, acquire_corner=start == "random_point")
     small = config.model_copy(update={"sim": sim, "task": patience})
-    for name, gap in (one_layer_gap_m or {}).items():
-        gripper = small.arms[name].gripper.model_copy(update={"one_layer_gap_m": gap})
-        arm = small.arms[name].model_copy(update={"gripper": gripper})
-        small = small.model_copy(update={"arms": {**small.arms, name: arm}})
+    small = with_one_layer_gaps(small, one_layer_gap_m or {})
     _, q = planner.holding_configuration()
     world = SimWorld(small, planner.cell, q, seed)
     for observer in observers:
