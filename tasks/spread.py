@@ -1,10 +1,10 @@
 """Spreading the towel between two grippers, and judging from a frame that it is spread.
 
 The robot's own check, from what a real cell can see: both grippers hold, they
-are nearly a side's length apart, the towel's top runs straight from one
-gripper to the other (the edge between two held corners is taut), little
-cloth hangs out beyond either gripper (as it would if one held a point inside
-an edge), and the towel hangs open below them: its bottom runs level from one
+are nearly a side's length apart, the towel's top runs from one gripper to the
+other straight or in a shallow sag (the edge between two held corners is taut),
+little cloth hangs out beyond either gripper (as it would if one held a point
+inside an edge), and the towel hangs open below them: its bottom runs level from one
 gripper to the other, as deep as a towel at most MAX_ASPECT times as long as
 wide must hang. Held by the wrong points, or by the right corners with a fold
 still pinched in, a towel hangs in a V, a slant or a shallow band instead.
@@ -39,6 +39,16 @@ MIN_APART_FRACTION = 0.8
 TOP_BIN_M = 0.02
 TOP_WITHIN_M = 0.05
 TOP_STRAIGHT_FRACTION = 0.8
+TOP_SAG_FRACTION = 0.15
+"""Below the line between the grippers, the top edge may sag by this fraction of their
+distance where that is more than TOP_WITHIN_M: an edge carrying the cloth's weight hangs
+in a curve whose sag grows with its span for the same pull, and the stretch stops at a
+pull only TAUT_RATIO times the weight's (a parabola with an end slope of a third sags a
+twelfth of its span). On development seed 3522 (a scratch recording of its spread
+checks), a towel held by two neighbouring corners 0.60 m apart, open by ground truth,
+sagged in one smooth curve to 8.1 cm (a seventh of the span) below the line at its
+middle, and was turned down for its top alone. Above the line the limit stays
+TOP_WITHIN_M: cloth standing above a gripper is no sag."""
 OUTSIDE_M = 0.06
 OUTSIDE_FRACTION = 0.15
 GRIPPER_RADIUS_M = 0.07
@@ -501,6 +511,7 @@ def check_spread(
     # tenths.
     margin = max(0.1 * (s_b - s_a), GRIPPER_RADIUS_M)
     bins = np.arange(s_a + margin, s_b - margin, TOP_BIN_M)
+    sag = max(TOP_WITHIN_M, TOP_SAG_FRACTION * apart)
     straight = []
     for lo in bins:
         inside = (s >= lo) & (s < lo + TOP_BIN_M)
@@ -509,7 +520,8 @@ def check_spread(
             continue
         t = (lo + TOP_BIN_M / 2 - float(a @ lateral)) / (float((b - a) @ lateral) or 1e-9)
         line_z = a[2] + t * (b[2] - a[2])
-        straight.append(bool(abs(towel[inside, 2].max() - line_z) <= TOP_WITHIN_M))
+        drop = line_z - float(towel[inside, 2].max())
+        straight.append(-TOP_WITHIN_M <= drop <= sag)
     fraction = float(np.mean(straight)) if straight else 0.0
     depth, step, uneven = _bottom(towel, s, a, b, lateral, s_a, s_b)
     spans = float(np.hypot(apart, depth))

@@ -40,6 +40,7 @@ def _hanging_sheet(
     bottom_step_m: float = 0.0,
     front_layer_m: float | None = None,
     box: tuple[float, float, float, float] | None = None,
+    top_sag_m: float = 0.0,
 ) -> DepthFrame:
     """Depth, through the sensor model, of a flat sheet in the plane x = 0.55 m facing
     the camera, its top edge straight between y = centre +- width/2 at the grippers'
@@ -50,7 +51,9 @@ def _hanging_sheet(
     bottom edge rises linearly by that much from the -y side to the +y side. With
     ``front_layer_m``, a second layer FLAP_M in front hangs across the whole width from
     the top to that depth, as a towel folded up on itself does. ``box`` (y from, y to, z
-    from, z to) is a face FLAP_M in front, as a gripper's body shows beside its TCP."""
+    from, z to) is a face FLAP_M in front, as a gripper's body shows beside its TCP. With
+    ``top_sag_m``, the top edge sags in a parabola that deep at the middle, the bottom
+    staying level, as a towel's top edge held by its corners sags under its weight."""
     camera = config.camera
     intrinsics = camera.camera_info.intrinsics
     camera_in_base = camera.pose_in_base.matrix
@@ -67,7 +70,9 @@ def _hanging_sheet(
     origin = camera_in_base[:3, 3]
     t = (PLANE_X_M - origin[0]) / rays_base[..., 0]
     hit = origin + t[..., None] * rays_base
-    on_sheet = (np.abs(hit[..., 1] - centre_y_m) <= width_m / 2) & (hit[..., 2] <= TOP_Z_M)
+    across = 2.0 * (hit[..., 1] - centre_y_m) / width_m
+    top = TOP_Z_M - top_sag_m * (1.0 - across**2)
+    on_sheet = (np.abs(hit[..., 1] - centre_y_m) <= width_m / 2) & (hit[..., 2] <= top)
     rise = bottom_step_m * (hit[..., 1] - centre_y_m + width_m / 2) / width_m
     on_sheet &= hit[..., 2] >= TOP_Z_M - depth_m + rise
     sheet_t = np.where(on_sheet, t, np.inf)
@@ -113,6 +118,22 @@ def test_a_sheet_spread_by_its_corners_passes(config: CellConfig) -> None:
     check = check_spread(frame, _tcp(0.2), _tcp(-0.2), True, 0.4, config.table, hang_m=0.5)
     assert check.spread, check.reason
     assert check.failed == ()
+
+
+def test_a_top_edge_sagging_under_its_weight_passes_and_a_v_does_not(
+    config: CellConfig,
+) -> None:
+    """Development seed 3522: held by two neighbouring corners 0.60 m apart and open, a
+    towel's top sagged smoothly 8.1 cm below the line between the grippers at its middle,
+    over TOP_WITHIN_M, and the check turned it down. A sag grows with the span; a V,
+    the cloth between the grippers drooping a third of their distance, still fails."""
+    tcps = (_tcp(0.3), _tcp(-0.3))
+    sagging = _hanging_sheet(config, 0.6, 0.4, top_sag_m=0.08)
+    check = check_spread(sagging, *tcps, True, 0.6, config.table, hang_m=0.72)
+    assert check.spread, check.reason
+    v = _hanging_sheet(config, 0.6, 0.4, top_sag_m=0.2)
+    check = check_spread(v, *tcps, True, 0.6, config.table, hang_m=0.72)
+    assert "top" in check.failed, check.reason
 
 
 def test_the_holders_body_beside_its_tcp_is_not_the_towels_top(config: CellConfig) -> None:
