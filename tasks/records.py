@@ -33,10 +33,6 @@ class Candidate:
     taken for a square's is far too long for a long towel held at its short side."""
     handover: bool = False
     """The lowest point: once held, the other gripper lets go (a new corner is held)."""
-    handover_unless_spread: bool = False
-    """A corner taken from a hold the cell was handed: if the spread fails, the fault is
-    likelier in that hold (cloth pinched in with it) than in the corner, so the other
-    gripper lets go rather than this one."""
     corner_group: str | None = None
     """For a corner in view, perception's group for it (``perception.corners.GROUPS``)."""
 

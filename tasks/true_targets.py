@@ -30,14 +30,12 @@ class TrueCorners:
 
     The side and its shortest bound are the task's own estimates from the hang, as for
     a corner in view: the oracle says where the corner is, not how big the towel is.
-    A hold the cell was handed keeps the task's rule for it (the free gripper keeps the
-    corner if the spread fails), as a corner tip over a layer does.
     """
 
     def __init__(self, world: SimWorld) -> None:
         self.world = world
 
-    def targets(self, holder: ArmName, own_hold: bool, hang_m: float | None) -> list[Candidate]:
+    def targets(self, holder: ArmName, hang_m: float | None) -> list[Candidate]:
         held = self.world.judge().corners_held[holder]
         if held is None:
             return []
@@ -55,7 +53,6 @@ class TrueCorners:
                 None,
                 f"{SOURCE} {CORNER_NAMES[j]} ({'in view' if seen[j].visible else 'hidden'})",
                 shortest,
-                handover_unless_spread=not own_hold,
             )
             for j in neighbours
         ]

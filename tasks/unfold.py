@@ -96,7 +96,7 @@ class TargetSource(Protocol):
     benchmark that measures what the chain after the target loses (``bench episodes
     --targets true`` gives it the true corners). A cell has none: its targets are its own."""
 
-    def targets(self, holder: ArmName, own_hold: bool, hang_m: float | None) -> list[Candidate]:
+    def targets(self, holder: ArmName, hang_m: float | None) -> list[Candidate]:
         """Empty when the source has nothing to say: the task's own targets are used."""
         ...
 
@@ -137,8 +137,10 @@ class UnfoldTask:
         may hold more cloth pinched in with it, a fold no grasp by the free arm undoes, so
         the topology strategy's first grasp takes the lowest point (or a corner tip in
         view) and the holder lets go, as the seed paper regrasps when its corners are
-        hidden. On the episode benchmark at 3b46d60 (topology, seeds 1000-1049), 7 of 14
-        clean hangs unfolded, 1 of 36 with cloth pinched in at the corner."""
+        hidden; and a spread that fails with the free gripper holding one layer hands it
+        the hold (``_verify``). On the episode benchmark at 3b46d60 (topology, seeds
+        1000-1049), 7 of 14 clean hangs unfolded, 1 of 36 with cloth pinched in at the
+        corner."""
         self.state = State.START
         self.entered_s = cell.clock.now()
         self.started_s = self.entered_s
@@ -494,7 +496,7 @@ class UnfoldTask:
             or result[0] is not State.PLAN
         ):
             return result
-        given = source.targets(self.holder, self._own_hold, self._hang_m)
+        given = source.targets(self.holder, self._hang_m)
         if not given:
             return result
         # The source's targets stand for the corner itself: a lowest point to hand the
@@ -593,11 +595,12 @@ class UnfoldTask:
         tip was a corner next to the held one far more often than any other candidate,
         and taking it saves the grasp the lowest point costs whenever the towel then
         spreads; when it does not, the free gripper keeps the tip as the new corner held,
-        as it would the lowest point, if its fingers hold one layer."""
+        as it would the lowest point, if its fingers hold one layer (as it keeps any
+        believed corner then, ``_verify``)."""
         tips = [c for c in perceived.corners[:1] if c.group == SQUARE_OVER_CLOTH]
         holder = self._holder_xyz()
         return [
-            replace(candidate, source=f"{candidate.source}, a tip", handover_unless_spread=True)
+            replace(candidate, source=f"{candidate.source}, a tip")
             for candidate in self._corner_candidates(tips, frame)
             if not self._was_tried(candidate, holder)
         ]
@@ -1103,13 +1106,22 @@ class UnfoldTask:
         why = None
         if fold_only_at_holder(check):
             why = f"a fold hangs from the {self.holder} gripper"
-        elif self._chosen is not None and self._chosen.handover_unless_spread:
+        elif not self._own_hold and self._grasps_left > 0:
+            # The holder read more than one layer: cloth pinched in with its corner keeps
+            # the towel from opening whatever the free gripper takes, so a believed corner
+            # held as one layer is the better hold to go on from, with a grasp left to
+            # make from it. On development seed 3531 (scratch), a holder with a flap
+            # pinched in kept it through four grasps, each of which took a corner next to
+            # it alone.
             one, layers = self._layers(self.free)
             if not one:
-                # A tip caught with the layer behind it would hold that layer to the end.
-                step.outcome += f"; the tip came with {layers}"
+                # A corner caught with the layer behind it would hold that layer to the end.
+                step.outcome += f"; the {self.free} gripper's corner came with {layers}"
             else:
-                why = f"the {self.free} gripper holds a corner tip, the {self.holder} a handed hold"
+                why = (
+                    f"the {self.free} gripper holds one layer at a believed corner, "
+                    f"the {self.holder} more than one"
+                )
         if why is not None:
             self._grip(self.holder, close=False)
             return State.HANDOVER, (

@@ -29,7 +29,7 @@ def test_the_neighbouring_corners_in_view_first_at_their_vertices(config: CellCo
     source = TrueCorners(world)
     holder = small.hold.arm
     free: ArmName = "right" if holder == "left" else "left"
-    given = source.targets(holder, own_hold=False, hang_m=0.64)
+    given = source.targets(holder, hang_m=0.64)
     assert len(given) == 2
     seen = world.corners_seen()
     held_name = world.judge().corners_held[holder]
@@ -43,8 +43,6 @@ def test_the_neighbouring_corners_in_view_first_at_their_vertices(config: CellCo
         assert world.from_neighbours_m(held_name, [vertex]) == 0.0
         ab = world.towel_ab[vertex]
         reached |= {j for j in corners if np.allclose(ab, seen[j].towel_ab)}
-        # A handed hold: the free gripper keeps the corner if the spread fails.
-        assert candidate.handover_unless_spread
         assert not candidate.handover
         # The side and its bound are the task's own estimates from the hang.
         assert candidate.side_length_m is not None
@@ -53,4 +51,4 @@ def test_the_neighbouring_corners_in_view_first_at_their_vertices(config: CellCo
     visible = [seen[j].visible for j in sorted(corners, key=lambda j: not seen[j].visible)]
     assert [("in view" in c.source) for c in given] == visible
     # No corner pinched, none neighbours it: the task goes by its own targets.
-    assert source.targets(free, own_hold=True, hang_m=None) == []
+    assert source.targets(free, hang_m=None) == []

@@ -272,7 +272,9 @@ def test_a_corner_tip_in_view_of_a_handed_corner_held_as_more_than_one_layer_is_
     assert "a tip" in first.reason, first.reason
     verdict = next(i for i, (source, _) in enumerate(path) if source == "verify")
     assert path[verdict] == ("verify", "release"), path
-    assert "the tip came with more than one layer" in outcome.transitions[verdict].reason
+    assert "the right gripper's corner came with more than one layer" in (
+        outcome.transitions[verdict].reason
+    )
     assert ("check", "handover") not in path[:verdict]
     assert "handover" not in {target for _, target in path[verdict:]}
     second = [t for t in outcome.transitions[verdict:] if t.target is State.REACH]
