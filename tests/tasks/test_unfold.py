@@ -12,11 +12,13 @@ from unfold_towel.arms.errors import PlanningError
 from unfold_towel.arms.grasp_plan import GraspPlanner
 from unfold_towel.arms.trajectory import ArmTrajectory
 from unfold_towel.configs.cell import ArmName, CellConfig, FaultConfig, SimConfig, TaskConfig
+from unfold_towel.errors import PerceptionError
 from unfold_towel.frame import DepthFrame
 from unfold_towel.perception.corners import GROUPS, NOT_SQUARE
 from unfold_towel.perception.extent import visible_area_m2
 from unfold_towel.perception.motion import towel_mask
 from unfold_towel.robots.sim.backend import Judgement, SimWorld, sim_cell
+from unfold_towel.robots.sim.hanging import HangStyle
 from unfold_towel.tasks.hold import tcp_in_camera
 from unfold_towel.tasks.infer import perceive
 from unfold_towel.tasks.observe import TaskObserver
@@ -626,6 +628,36 @@ def test_the_last_grasp_let_go_ends_the_run_not_unfolded_at_once(
     assert path[-2:] == [("release", "return"), ("return", "not_unfolded")], path
     assert "the last grasp let go" in outcome.reason
     assert world.holding("left")
+
+
+def test_a_spread_turned_down_from_a_holder_of_more_than_one_layer_hands_over_the_hold(
+    config: CellConfig, planner: GraspPlanner, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Seed 7, a regrasp to spare, a fold pinched in with the held corner: the holder's
+    fingers report more than one layer. With no lowest point to hand the hold over at
+    (patched away here, as when it is out of reach), the first grasp goes to a corner in
+    view, no tip, and its spread is turned down. The free gripper's fingers report one
+    layer, so the holder lets go: the fold pinched in with the held corner would keep
+    the towel from opening whatever the free gripper took next."""
+
+    def no_lowest(task: UnfoldTask, step: StepRecord) -> Candidate:
+        raise PerceptionError("no lowest point (patched away)")
+
+    monkeypatch.setattr(UnfoldTask, "_lowest", no_lowest)
+    outcome, world = run_scenario(config, planner, max_regrasps=1)
+    path = _path(outcome)
+    assert world.hanging.style is HangStyle.PINCHED_FOLD
+    assert "holds the towel, more than one layer" in outcome.transitions[0].reason
+    first = outcome.transitions[path.index(("plan", "reach"))]
+    assert "corner in view" in first.reason, first.reason
+    assert "a tip" not in first.reason, first.reason
+    verdict = next(i for i, (source, _) in enumerate(path) if source == "verify")
+    assert path[verdict] == ("verify", "handover"), path
+    reason = outcome.transitions[verdict].reason
+    assert "the right gripper holds one layer at a believed corner" in reason, reason
+    after = next(t for t in outcome.transitions[verdict:] if t.target is State.RETURN)
+    assert after.reason.startswith("right holds a corner"), after.reason
+    assert world.holding("right")
 
 
 class _ClothAtGrasps(_WorldWatcher):
